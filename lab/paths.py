@@ -1,4 +1,4 @@
-"""Where the lab's data files live (the repository is installed editable, so data sits beside it)."""
+"""Where the lab's data files live (installed editable, the data sits beside the package)."""
 
 from pathlib import Path
 

@@ -72,7 +72,6 @@ class IKSolver:
         self.robot: RobotModel = load_robot(self.client)
         self.refine_iterations = refine_iterations
         self.max_ik_iterations = max_ik_iterations
-        self._rest = list(self.SEEDS[0]) + [0.0, 0.0]
 
     def close(self) -> None:
         if pb.isConnected(self.client):

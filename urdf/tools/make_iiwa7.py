@@ -93,7 +93,8 @@ def build() -> str:
         out.append(
             f'  <joint name="{jname}" type="revolute">\n'
             f'    <parent link="{parent}"/><child link="{child}"/>\n'
-            f'    <origin xyz="0 0 {off:.6f}" rpy="0 0 0"/><axis xyz="{axis[0]} {axis[1]} {axis[2]}"/>\n'
+            f'    <origin xyz="0 0 {off:.6f}" rpy="0 0 0"/>'
+            f'<axis xyz="{axis[0]} {axis[1]} {axis[2]}"/>\n'
             f'    <limit lower="{-math.radians(lim):.10f}" upper="{math.radians(lim):.10f}" '
             f'effort="{torque:.1f}" velocity="{math.radians(speed):.10f}"/>\n'
             '    <dynamics damping="0.05" friction="0.0"/>\n  </joint>\n'
