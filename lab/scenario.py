@@ -424,7 +424,11 @@ def _error_from_validation(file: str | Path, data: Any, exc: ValidationError) ->
         return ScenarioError(file, path + ".kind", "required key is missing")
     msg = err["msg"].removeprefix("Value error, ")
     shown = repr(value) if found else repr(err.get("input"))
-    return ScenarioError(file, path, f"got {shown}; expected {msg[0].lower() + msg[1:]}")
+    if msg.startswith("Input should be "):
+        return ScenarioError(
+            file, path, f"got {shown}; expected {msg.removeprefix('Input should be ')}"
+        )
+    return ScenarioError(file, path, f"got {shown}; {msg[0].lower() + msg[1:]}")
 
 
 def parse_scenario(data: Any, file: str | Path = "<scenario>") -> Scenario:
