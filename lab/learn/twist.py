@@ -1,0 +1,199 @@
+"""The twist pipeline (paper sections 2.3 and 4.1): ten noisy demonstrations -> one smooth
+pose curve with a covariance band.
+
+unwrap angles -> remove spikes (Hampel) -> equidistant deletion to a common length L
+-> DTW of each demonstration onto the mean sequence (standardised channels, iterated)
+-> GMM on (t, pose) with K chosen by BIC over 1..k_max (data standardised per column)
+-> GMR at the L sample times.
+
+Smoothness statistics (paper Fig. 10). The paper compares "peak-to-peak" and "variance" of
+the raw demonstrations, their mean and the GMR curve and calls the smaller ones "smoother",
+so both are measured on the sample-to-sample increments, not on the level of the signal
+(which is dominated by the twist itself and equal for all three):
+
+- ``r(s) = dx/ds``: finite-difference rate of a channel over the normalised phase
+  ``s in [0, 1]`` (``np.diff(x) * (n - 1)``), so sequences of different lengths compare;
+- ``peak_to_peak = max r - min r`` and ``variance = var r`` per channel;
+- ``jerk``: RMS of the third finite difference rate ``d^3 x/ds^3``.
+
+``"raw"`` averages the per-demonstration figures of the spike-cleaned demonstrations at their
+own length (before equidistant deletion, whose irregular gaps would add roughness of their
+own), ``"mean"`` is the mean of the DTW-aligned demonstrations, ``"gmr"`` the GMR mean.
+For noisy demonstrations raw >= mean >= gmr is the paper's claim.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from lab.learn.dtw import align_to_reference
+from lab.learn.gmm import _rng, select_by_bic
+from lab.learn.gmr import gmr
+from lab.learn.preprocess import equidistant_delete, remove_spikes, unwrap_angles
+
+__all__ = ["TwistSkill", "learn_twist", "smoothness"]
+
+SCHEMA = "screwlab.twist/1"
+CHANNELS = ("x", "y", "z", "alpha", "beta", "gamma")
+
+
+def smoothness(X: np.ndarray) -> dict[str, np.ndarray]:
+    """Per-channel ``peak_to_peak``, ``variance`` (of dx/ds) and ``jerk`` of X (n, d)."""
+    X = np.asarray(X, dtype=float)
+    n = X.shape[0]
+    if n < 4:
+        raise ValueError(f"smoothness needs >= 4 samples, got {n}")
+    r = np.diff(X, axis=0) * (n - 1)
+    j = np.diff(X, n=3, axis=0) * (n - 1) ** 3
+    return {
+        "peak_to_peak": np.ptp(r, axis=0),
+        "variance": r.var(axis=0),
+        "jerk": np.sqrt((j**2).mean(axis=0)),
+    }
+
+
+@dataclass(frozen=True, eq=False)
+class TwistSkill:
+    """A learned twist (plain arrays).
+
+    t : (L,) s. mean : (L, 6) x, y, z (m), alpha, beta, gamma (rad, unwrapped).
+    cov : (L, 6, 6). n_components : K chosen by BIC. bic : {K: BIC}. outliers_removed :
+    total spike samples replaced. aligned : DTW-aligned demonstrations, each (L, 6).
+    stats : ``stats[measure][source]`` -> (6,), measure in peak_to_peak / variance / jerk,
+    source in raw / mean / gmr (see the module docstring). gmm : the GMM in standardised
+    units as a dict (``GaussianMixtureModel.to_dict``) plus ``scale_mean``/``scale_std``.
+    """
+
+    t: np.ndarray
+    mean: np.ndarray
+    cov: np.ndarray
+    n_components: int
+    bic: dict[int, float]
+    outliers_removed: int
+    aligned: list[np.ndarray]
+    stats: dict[str, dict[str, np.ndarray]]
+    gmm: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        """JSON-able, versioned."""
+        return {
+            "schema": SCHEMA,
+            "t": self.t.tolist(),
+            "mean": self.mean.tolist(),
+            "cov": self.cov.tolist(),
+            "n_components": self.n_components,
+            "bic": {str(k): v for k, v in self.bic.items()},
+            "outliers_removed": self.outliers_removed,
+            "aligned": [a.tolist() for a in self.aligned],
+            "stats": {m: {s: v.tolist() for s, v in d.items()} for m, d in self.stats.items()},
+            "gmm": self.gmm,
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> TwistSkill:
+        """Rebuild from :meth:`to_dict` output."""
+        if data.get("schema") != SCHEMA:
+            raise ValueError(
+                f"TwistSkill.from_dict: schema must be {SCHEMA!r}, got {data.get('schema')!r}"
+            )
+        try:
+            return cls(
+                t=np.asarray(data["t"], float),
+                mean=np.asarray(data["mean"], float),
+                cov=np.asarray(data["cov"], float),
+                n_components=int(data["n_components"]),
+                bic={int(k): float(v) for k, v in data["bic"].items()},
+                outliers_removed=int(data["outliers_removed"]),
+                aligned=[np.asarray(a, float) for a in data["aligned"]],
+                stats={
+                    m: {s: np.asarray(v, float) for s, v in d.items()}
+                    for m, d in data["stats"].items()
+                },
+                gmm=dict(data.get("gmm", {})),
+            )
+        except KeyError as e:
+            raise ValueError(f"TwistSkill.from_dict: missing field {e.args[0]!r}") from e
+
+
+def learn_twist(
+    demos: Sequence[np.ndarray],
+    dt: float = 0.1,
+    length: int | None = None,
+    k_max: int = 8,
+    rng: np.random.Generator | int = 0,
+    dtw_window: int | None = None,
+    n_init: int = 1,
+    spike_window: int = 7,
+    spike_sigmas: float = 4.0,
+    dtw_iter: int = 2,
+) -> TwistSkill:
+    """Learn a twist from demonstrations.
+
+    Parameters
+    ----------
+    demos : list of (n_i, 6) arrays x, y, z (m), alpha, beta, gamma (rad), sampled every dt.
+    dt : sample period (s). length : common length L (default: the shortest demonstration).
+    k_max : largest K of the BIC scan. rng : Generator or int seed. dtw_window : Sakoe-Chiba
+    window (samples). n_init : GMM initialisations per K.
+    """
+    demos = [np.asarray(d, dtype=float) for d in demos]
+    if len(demos) < 1:
+        raise ValueError("learn_twist needs at least one demonstration")
+    for i, d in enumerate(demos):
+        if d.ndim != 2 or d.shape[1] != 6 or d.shape[0] < 8 or not np.all(np.isfinite(d)):
+            raise ValueError(f"demos[{i}] must be a finite (n >= 8, 6) array, got {d.shape}")
+    if not dt > 0:
+        raise ValueError(f"dt must be > 0, got {dt}")
+    gen = _rng(rng)
+    L = min(d.shape[0] for d in demos) if length is None else int(length)
+    if L < 8 or min(d.shape[0] for d in demos) < L:
+        raise ValueError(f"length must be in [8, shortest demo], got {length}")
+    clean, n_out = [], 0
+    for d in demos:
+        u = unwrap_angles(d, columns=slice(3, 6))
+        res = remove_spikes(u, window=spike_window, n_sigmas=spike_sigmas)
+        clean.append(res.X)
+        n_out += res.n_replaced
+    # keep the unwrapped angles of all demonstrations on the same 2 pi branch as the first
+    ref0 = clean[0][0, 3:6]
+    for c in clean[1:]:
+        c[:, 3:6] -= 2 * np.pi * np.round((c[0, 3:6] - ref0) / (2 * np.pi))
+    cut = [equidistant_delete(c, L) for c in clean]
+    aligned = align_to_reference(cut, window=dtw_window, n_iter=dtw_iter)
+    t = np.arange(L) * dt
+    data = np.concatenate([np.column_stack([t, a]) for a in aligned], axis=0)
+    mu, sd = data.mean(axis=0), data.std(axis=0)
+    sd = np.where(sd > 1e-12, sd, 1.0)
+    Z = (data - mu) / sd
+    model, curve = select_by_bic(Z, k_max=k_max, rng=gen, n_init=n_init)
+    m_z, c_z = gmr(model, (t - mu[0]) / sd[0], in_idx=[0])
+    mean = m_z * sd[1:] + mu[1:]
+    cov = c_z * np.outer(sd[1:], sd[1:])[None]
+    avg = np.mean(aligned, axis=0)
+    raw_stats = [smoothness(c) for c in clean]
+    s_mean, s_gmr = smoothness(avg), smoothness(mean)
+    stats = {
+        m: {
+            "raw": np.mean([r[m] for r in raw_stats], axis=0),
+            "mean": s_mean[m],
+            "gmr": s_gmr[m],
+        }
+        for m in ("peak_to_peak", "variance", "jerk")
+    }
+    gmm_d = model.to_dict()
+    gmm_d["scale_mean"] = mu.tolist()
+    gmm_d["scale_std"] = sd.tolist()
+    return TwistSkill(
+        t=t,
+        mean=mean,
+        cov=cov,
+        n_components=model.n_components,
+        bic=curve,
+        outliers_removed=n_out,
+        aligned=aligned,
+        stats=stats,
+        gmm=gmm_d,
+    )
