@@ -1,0 +1,300 @@
+"""The PyBullet world of one scenario: robot, fixture, pedestal, object + thread, obstacles.
+
+``build_world`` loads everything into a caller-owned DIRECT client; ``World`` holds the handles,
+the ``(body, link) -> semantic name`` map that contact reports and the FCL checker share, the
+static collision geometry for FCL, and the per-step thread coupling (``World.step``). The world
+description (what is where) is built once; the caller owns the simulation lifecycle.
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pybullet as pb
+
+from lab.scenario import Scenario
+from lab.sim.objects import (
+    BodyGeometry,
+    ObjectBodies,
+    StaticBody,
+    load_object,
+    load_obstacle,
+    load_scene,
+)
+from lab.sim.robot import RobotModel, load_robot
+from lab.sim.thread import Thread
+
+DT = 1.0 / 240.0
+GRAVITY = (0.0, 0.0, -9.81)
+
+
+@dataclass
+class World:
+    """Handles of one built scenario world (all poses in the robot base frame, SI units)."""
+
+    client: int
+    scenario: Scenario
+    robot: RobotModel
+    object: ObjectBodies
+    thread: Thread
+    #: Static bodies by semantic name: "fixture", "pedestal", "floor", "bottle_neck" (bottle).
+    statics: dict[str, int]
+    #: Obstacle bodies by the scenario's obstacle name.
+    obstacles: dict[str, int]
+    #: ``(body, link) -> name`` for every link of every body (robot links by URDF link name,
+    #: object links "bolt_head"/"bolt_shank"/"cap"/"faucet_tab"/..., "fixture", "pedestal",
+    #: "floor", "obstacle:<name>").
+    names: dict[tuple[int, int], str]
+    #: Collision shapes for FCL: static scene plus the object links (``moving=True``) at build.
+    geometry: list[BodyGeometry]
+    dt: float = DT
+    solver_iterations: int = 50
+    steps: int = 0
+    _tmpdir: Path | None = field(default=None, repr=False)
+
+    # -- handles ------------------------------------------------------------------------------
+    @property
+    def fixture(self) -> int:
+        return self.statics["fixture"]
+
+    @property
+    def pedestal(self) -> int:
+        return self.statics["pedestal"]
+
+    @property
+    def object_body(self) -> int:
+        return self.object.body
+
+    @property
+    def turn_joint(self) -> int:
+        return self.object.turn_joint
+
+    @property
+    def advance_joint(self) -> int:
+        return self.object.advance_joint
+
+    @property
+    def part_link(self) -> int:
+        """Link index of the gripped part (hex head, cap, faucet tab) in ``object_body``."""
+        return self.object.part_link
+
+    # -- simulation ---------------------------------------------------------------------------
+    def step(self, n: int = 1) -> None:
+        """``n`` physics steps of ``dt``, each preceded by the thread coupling update."""
+        for _ in range(n):
+            self.thread.update()
+            pb.stepSimulation(physicsClientId=self.client)
+            self.thread.sync()
+            self.steps += 1
+
+    def set_solver_iterations(self, n: int) -> None:
+        """Contact solver iterations (>= 200 while gripping and twisting, DESIGN.md 6)."""
+        if not isinstance(n, int) or n < 1:
+            raise ValueError(f"solver iterations must be an integer >= 1, got {n!r}")
+        pb.setPhysicsEngineParameter(numSolverIterations=n, physicsClientId=self.client)
+        self.solver_iterations = n
+
+    def object_angle(self) -> float:
+        """Signed rotation of the object about its +z since the start [rad], unwrapped."""
+        return self.thread.angle()
+
+    def object_advance(self) -> float:
+        """Signed displacement of the object along its +z since the start [m]."""
+        return self.thread.advance()
+
+    def thread_coupling_error(self) -> float:
+        """``advance - lead * angle`` [m]; µm-level while the thread works."""
+        return self.thread.coupling_error()
+
+    def end_stop_exceeded(self) -> bool:
+        """True when the faucet handle is past its end stop (always False for threads)."""
+        return self.thread.end_stop_exceeded()
+
+    def part_pose(self) -> np.ndarray:
+        """``T_base_part`` (4, 4): the gripped part's centre (on the axis, at grip height)."""
+        s = pb.getLinkState(
+            self.object.body,
+            self.object.part_link,
+            computeForwardKinematics=True,
+            physicsClientId=self.client,
+        )
+        # Our templates put each link's inertial origin at its shape centre, unrotated.
+        T = np.eye(4)
+        T[:3, :3] = np.array(pb.getMatrixFromQuaternion(s[1])).reshape(3, 3)
+        T[:3, 3] = s[0]
+        return T
+
+    def geometry_now(self) -> list[BodyGeometry]:
+        """``geometry`` with the moving object links at their current poses."""
+        out: list[BodyGeometry] = []
+        for g in self.geometry:
+            if not g.moving:
+                out.append(g)
+                continue
+            s = pb.getLinkState(
+                g.body, g.link, computeForwardKinematics=True, physicsClientId=self.client
+            )
+            T = np.eye(4)
+            T[:3, :3] = np.array(pb.getMatrixFromQuaternion(s[5])).reshape(3, 3)
+            T[:3, 3] = s[4]
+            # Shape centre sits at the BodyGeometry's offset along the link's z (link frame on
+            # the object origin at build): reuse the build-time offset in the object frame.
+            T0 = self.scenario.T_base_object()
+            dz = float((T0[:3, :3].T @ (g.T_base[:3, 3] - T0[:3, 3]))[2])
+            T[:3, 3] = T[:3, 3] + T[:3, :3] @ np.array([0.0, 0.0, dz])
+            out.append(
+                BodyGeometry(
+                    g.name,
+                    g.shape,
+                    g.size,
+                    T,
+                    g.body,
+                    g.link,
+                    True,
+                    g.vertices,
+                    g.faces,
+                    g.exponents,
+                )
+            )
+        return out
+
+    def remove(self) -> None:
+        """Remove this world's bodies from the client and delete its temporary files."""
+        if pb.isConnected(self.client):
+            bodies = {b for b, _ in self.names}
+            for b in sorted(bodies, reverse=True):
+                pb.removeBody(b, physicsClientId=self.client)
+        self.names = {}
+        if self._tmpdir is not None:
+            shutil.rmtree(self._tmpdir, ignore_errors=True)
+            self._tmpdir = None
+
+    close = remove
+
+    def __enter__(self) -> World:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.remove()
+
+
+def _hold_robot(robot: RobotModel) -> None:
+    """Default motors: hold the arm at its pose with data-sheet torques, fingers fully open.
+
+    The executor replaces these; they only keep an idle robot from sagging onto the scene.
+    """
+    q = robot.arm_q()
+    for j, qi, tau in zip(robot.arm, q, robot.max_torque, strict=True):
+        pb.setJointMotorControl2(
+            robot.body,
+            j,
+            pb.POSITION_CONTROL,
+            targetPosition=float(qi),
+            force=float(tau),
+            physicsClientId=robot.client,
+        )
+    for j in robot.fingers:
+        pb.resetJointState(robot.body, j, robot.finger_stroke, 0.0, physicsClientId=robot.client)
+        pb.setJointMotorControl2(
+            robot.body,
+            j,
+            pb.POSITION_CONTROL,
+            targetPosition=robot.finger_stroke,
+            force=robot.finger_force,
+            physicsClientId=robot.client,
+        )
+
+
+def build_world(
+    scenario: Scenario,
+    client: int,
+    *,
+    with_obstacles: bool = True,
+    solver_iterations: int = 50,
+) -> World:
+    """Load the scenario's world into ``client`` (a DIRECT client the caller owns).
+
+    Sets gravity, ``dt = 1/240 s`` and the solver iterations; loads the robot at the origin
+    (arm at q = 0, held; fingers open), the fixture and pedestal, the object with its thread
+    (and the faucet's end stop), and the obstacles unless ``with_obstacles`` is False.
+    """
+    if not pb.isConnected(client):
+        raise ValueError(f"PyBullet client {client} is not connected")
+    tmpdir = Path(tempfile.mkdtemp(prefix=f"screwlab_{scenario.name}_"))
+    try:
+        pb.setGravity(*GRAVITY, physicsClientId=client)
+        pb.setTimeStep(DT, physicsClientId=client)
+        pb.setPhysicsEngineParameter(numSolverIterations=solver_iterations, physicsClientId=client)
+        robot = load_robot(client)
+        _hold_robot(robot)
+        names: dict[tuple[int, int], str] = {
+            (robot.body, j): n for j, n in robot.link_names.items()
+        }
+        geometry: list[BodyGeometry] = []
+        statics: dict[str, int] = {}
+
+        floor_shape = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=client)
+        floor = pb.createMultiBody(0.0, floor_shape, physicsClientId=client)
+        statics["floor"] = floor
+        names[(floor, -1)] = "floor"
+
+        scene: list[StaticBody] = load_scene(scenario, client, tmpdir)
+        for s in scene:
+            statics[s.name] = s.body
+            names[(s.body, -1)] = s.name
+            geometry.append(s.geometry)
+
+        obj = load_object(scenario, client, tmpdir)
+        for link, n in obj.link_names.items():
+            names[(obj.body, link)] = n
+        geometry.extend(obj.geometry)
+        # The thread replaces the contact between the object and what it is screwed into.
+        for s in scene:
+            for link in obj.link_names:
+                pb.setCollisionFilterPair(obj.body, s.body, link, -1, 0, physicsClientId=client)
+
+        obstacles: dict[str, int] = {}
+        if with_obstacles:
+            for o in scenario.obstacles:
+                s = load_obstacle(o, client, tmpdir)
+                obstacles[o.name] = s.body
+                names[(s.body, -1)] = s.name
+                geometry.append(s.geometry)
+
+        stop = None
+        if scenario.object.kind == "faucet":
+            end = math.radians(scenario.object.end_stop_deg)
+            stop = (0.0, end) if scenario.turn_sign > 0 else (-end, 0.0)
+        thread = Thread(
+            client=client,
+            body=obj.body,
+            turn_joint=obj.turn_joint,
+            advance_joint=obj.advance_joint,
+            lead_m_per_rad=obj.lead_m_per_rad,
+            friction_torque_nm=obj.friction_torque_nm,
+            stop_range_rad=stop,
+            dt=DT,
+        )
+    except Exception:
+        shutil.rmtree(tmpdir, ignore_errors=True)
+        raise
+    world = World(
+        client=client,
+        scenario=scenario,
+        robot=robot,
+        object=obj,
+        thread=thread,
+        statics=statics,
+        obstacles=obstacles,
+        names=names,
+        geometry=geometry,
+        solver_iterations=solver_iterations,
+        _tmpdir=tmpdir,
+    )
+    world.set_solver_iterations(solver_iterations)
+    return world
