@@ -1,47 +1,318 @@
-"""The ``lab`` command line: list, run (grows into the full pipeline), replay."""
+"""The ``lab`` command line: run scenarios, list them, write demonstrations, replay recordings.
+
+Exit codes (DESIGN.md section 8): 0 every scenario passed, 1 any failed its expectations (or
+crashed: the traceback is printed), 2 bad input (a scenario, demonstration or recording file, or
+an option), reported as one ``error: ...`` line without a traceback. All input is checked before
+any scenario runs, so a typo in the fifth file does not cost four runs.
+"""
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import multiprocessing as mp
+import os
+import queue
 import sys
+import traceback
+from concurrent.futures import Future, ProcessPoolExecutor
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
-from lab.scenario import ScenarioError, load_scenario
+from lab.scenario import Scenario, ScenarioError, load_scenario
+
+#: Worker-side queue for progress events (set by :func:`_init_worker` in each process).
+_EVENTS: Any = None
+
+
+class InputError(ValueError):
+    """Bad command-line input other than a scenario file (one line, exit 2)."""
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="lab", description=__doc__)
+    p = argparse.ArgumentParser(prog="lab", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
-    run = sub.add_parser("run", help="run scenarios end to end")
-    run.add_argument("scenarios", nargs="+", type=Path)
-    run.add_argument("--out", type=Path, default=Path("recordings"))
-    run.add_argument("--seed", type=int, default=None)
-    run.add_argument("--no-record", action="store_true")
-    sub.add_parser("list", help="list the scenarios")
+
+    run = sub.add_parser("run", help="run scenarios end to end and print a verdict table")
+    run.add_argument("scenarios", nargs="+", type=Path, metavar="SCENARIO.yaml")
+    run.add_argument("--out", type=Path, default=Path("recordings"), metavar="DIR")
+    run.add_argument("--seed", type=int, default=None, help="override every scenario's seed")
+    run.add_argument("--jobs", type=int, default=1, metavar="N", help="parallel processes")
+    run.add_argument("--no-record", action="store_true", help="skip the Rerun recording")
+    run.add_argument("--demos", type=Path, default=None, metavar="DIR", help="demonstration files")
+    run.add_argument("--gui", action="store_true", help="PyBullet's window (desktop only)")
+
+    sub.add_parser("list", help="list the scenarios with a one-line description")
+
+    demos = sub.add_parser("demos", help="write a scenario's demonstrations to files")
+    demos.add_argument("scenarios", nargs="+", type=Path, metavar="SCENARIO.yaml")
+    demos.add_argument("--out", type=Path, required=True, metavar="DIR")
+    demos.add_argument("--seed", type=int, default=None)
+
+    replay = sub.add_parser("replay", help="open a recording in the Rerun viewer")
+    replay.add_argument("file", type=Path, metavar="FILE.rrd")
+    replay.add_argument("--web", action="store_true", help="serve the web viewer instead")
     return p
 
 
+# -- run ----------------------------------------------------------------------------------------
+
+
+@dataclass
+class _Job:
+    """One scenario run, picklable for a worker process."""
+
+    file: Path
+    seed: int | None
+    out: Path
+    record: bool
+    demos_dir: Path | None
+    gui: bool
+
+
+def _ensure_writable(out: Path) -> None:
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"--out {out}: cannot create the directory ({exc.strerror})") from exc
+    if not os.access(out, os.W_OK):
+        raise InputError(f"--out {out}: the directory is not writable")
+
+
+def _load_demos(demos_dir: Path, scenario: Scenario) -> Any:
+    from lab.pipeline import StageMissing, _need
+
+    try:
+        (load_demos,) = _need("lab.demo.files", "load_demos")
+    except StageMissing as exc:
+        raise InputError(f"--demos: cannot read demonstration files ({exc})") from exc
+    return load_demos(demos_dir, scenario)
+
+
+def _demo_errors() -> tuple[type[BaseException], ...]:
+    try:
+        from lab.demo.files import DemoFileError  # type: ignore[import-not-found]
+    except ImportError:
+        return ()
+    return (DemoFileError,)
+
+
+def _run_job(job: _Job) -> dict[str, Any]:
+    """Run one scenario (in this process or a worker); returns the report as written."""
+    from lab.pipeline import run_scenario
+
+    scenario = load_scenario(job.file, seed=job.seed)
+    demos = _load_demos(job.demos_dir, scenario) if job.demos_dir is not None else None
+    source = f"files: {job.demos_dir.name}" if job.demos_dir is not None else None
+
+    def emit(name: str, stage: str, event: str) -> None:
+        if _EVENTS is not None:
+            _EVENTS.put((name, stage, event))
+
+    outcome = run_scenario(
+        scenario,
+        scenario_file=job.file,
+        out_dir=job.out,
+        record=job.record,
+        demos=demos,
+        demos_source=source,
+        gui=job.gui,
+        on_stage=emit,
+    )
+    return outcome.report
+
+
+class _Direct:
+    """In-process stand-in for the worker queue: events go straight to the progress display."""
+
+    def __init__(self, progress: Any) -> None:
+        self.progress = progress
+
+    def put(self, event: tuple[str, str, str]) -> None:
+        self.progress(*event)
+
+
+def _init_worker(events: Any) -> None:
+    global _EVENTS
+    _EVENTS = events
+    # One BLAS/OpenMP thread per worker: N workers on N cores, no oversubscription.
+    try:
+        from threadpoolctl import threadpool_limits
+
+        threadpool_limits(1)
+    except ImportError:  # pragma: no cover - threadpoolctl is a dependency
+        pass
+
+
+def _drain(events: Any, progress: Any) -> None:
+    while True:
+        try:
+            progress(*events.get_nowait())
+        except queue.Empty:
+            return
+
+
+def _run_all(jobs: list[_Job], names: list[str], n_jobs: int) -> list[dict[str, Any] | None]:
+    from lab.progress import RunProgress
+
+    results: list[dict[str, Any] | None] = [None] * len(jobs)
+    ctx = mp.get_context("spawn")
+    with RunProgress(names) as progress:
+        if n_jobs == 1:
+            global _EVENTS
+            _EVENTS = _Direct(progress)
+            try:
+                for i, job in enumerate(jobs):
+                    try:
+                        results[i] = _run_job(job)
+                    except (ScenarioError, InputError, *_demo_errors()):
+                        raise
+                    except Exception:
+                        traceback.print_exc()
+            finally:
+                _EVENTS = None
+            return results
+        events = ctx.Queue()
+        with ProcessPoolExecutor(
+            max_workers=n_jobs, mp_context=ctx, initializer=_init_worker, initargs=(events,)
+        ) as pool:
+            futures: dict[Future[dict[str, Any]], int] = {
+                pool.submit(_run_job, job): i for i, job in enumerate(jobs)
+            }
+            pending = set(futures)
+            while pending:
+                with contextlib.suppress(queue.Empty):
+                    progress(*events.get(timeout=0.1))
+                for f in [f for f in pending if f.done()]:
+                    pending.discard(f)
+                    try:
+                        results[futures[f]] = f.result()
+                    except Exception:
+                        traceback.print_exc()
+            _drain(events, progress)
+    return results
+
+
+def _fmt(x: Any, scale: float = 1.0, spec: str = ".2f") -> str:
+    return "-" if x is None else f"{x * scale:{spec}}"
+
+
+def _table(names: list[str], reports: list[dict[str, Any] | None]) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    t = Table(title="screwlab verdict")
+    width = max(len(n) for n in names)
+    t.add_column("scenario", justify="left", no_wrap=True, min_width=width)
+    for col, justify in (
+        ("selected", "left"),
+        ("clearance mm", "right"),
+        ("end error %", "right"),
+        ("turned deg", "right"),
+        ("advance mm", "right"),
+        ("slip deg", "right"),
+        ("result", "center"),
+        ("time s", "right"),
+    ):
+        t.add_column(col, justify=justify)  # type: ignore[arg-type]
+    for name, r in zip(names, reports, strict=True):
+        if r is None:
+            t.add_row(name, "-", "-", "-", "-", "-", "-", "[bold red]ERROR[/]", "-")
+            continue
+        a, tw = r["approach"], r["twist"]
+        t.add_row(
+            name,
+            a["selected"] or "-",
+            _fmt(a["executed_min_clearance_m"], 1000.0, ".1f"),
+            _fmt(a["executed_end_error_pct"], 1.0, ".4f"),
+            _fmt(tw["turned_angle_deg"]),
+            _fmt(tw["axial_advance_mm"], 1.0, ".3f"),
+            _fmt(tw["slip_deg"]),
+            "[bold green]PASS[/]" if r["passed"] else "[bold red]FAIL[/]",
+            _fmt(r["timings_s"]["total"], 1.0, ".1f"),
+        )
+    console = Console()
+    if not console.is_terminal:
+        console = Console(width=160)
+    console.print(t)
+    for name, r in zip(names, reports, strict=True):
+        for f in (r or {}).get("failures", []):
+            print(f"{name}: {f}")
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    if args.jobs < 1:
+        raise InputError(f"--jobs {args.jobs}: expected at least 1")
+    if args.gui and (args.jobs > 1 or len(args.scenarios) > 1):
+        raise InputError("--gui opens one PyBullet window: give one scenario and --jobs 1")
+    scenarios = [load_scenario(f, seed=args.seed) for f in args.scenarios]
+    names = [s.name for s in scenarios]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise InputError(f"scenario {', '.join(dup)} given twice (its outputs would collide)")
+    if args.demos is not None:
+        if not args.demos.is_dir():
+            raise InputError(f"--demos {args.demos}: no such directory")
+        for sc in scenarios:  # check every file before running anything
+            _load_demos(args.demos, sc)
+    _ensure_writable(args.out)
+    jobs = [
+        _Job(f, args.seed, args.out, not args.no_record, args.demos, args.gui)
+        for f in args.scenarios
+    ]
+    reports = _run_all(jobs, names, min(args.jobs, len(jobs)))
+    _table(names, reports)
+    return 0 if all(r is not None and r["passed"] for r in reports) else 1
+
+
+def _cmd_list() -> int:
+    from lab.paths import SCENARIO_DIR
+
+    for f in sorted(SCENARIO_DIR.glob("*.yaml")):
+        sc = load_scenario(f)
+        print(f"{sc.name:18s} {sc.description}")
+    return 0
+
+
+def _cmd_demos(args: argparse.Namespace) -> int:
+    from lab.pipeline import StageMissing, _need, demo_rng
+
+    scenarios = [load_scenario(f, seed=args.seed) for f in args.scenarios]
+    try:
+        (demonstrate,) = _need("lab.demo.demonstrator", "demonstrate")
+        (save_demos,) = _need("lab.demo.files", "save_demos")
+    except StageMissing as exc:
+        raise InputError(f"demos: {exc}") from exc
+    _ensure_writable(args.out)
+    for sc in scenarios:
+        demos = demonstrate(sc, demo_rng(sc))
+        written = save_demos(demos, args.out, sc)
+        print(f"{sc.name}: {len(demos.approach)} approach + {len(demos.twist)} twist -> {written}")
+    return 0
+
+
+def _cmd_replay(args: argparse.Namespace) -> int:
+    from lab import record
+
+    try:
+        record.check_recording(args.file)
+    except record.RecordingError as exc:
+        raise InputError(str(exc)) from exc
+    return record.open_viewer(args.file, web=args.web)
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``lab`` console script; returns the exit code."""
     args = _parser().parse_args(argv)
     try:
         if args.command == "list":
-            from lab.paths import SCENARIO_DIR
-
-            for f in sorted(SCENARIO_DIR.glob("*.yaml")):
-                sc = load_scenario(f)
-                print(f"{sc.name:18s} {sc.description}")
-            return 0
-        scenarios = [load_scenario(f, seed=args.seed) for f in args.scenarios]
-    except ScenarioError as exc:
+            return _cmd_list()
+        if args.command == "run":
+            return _cmd_run(args)
+        if args.command == "demos":
+            return _cmd_demos(args)
+        return _cmd_replay(args)
+    except (ScenarioError, InputError, *_demo_errors()) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    from lab.sim.ik import IKSolver
-
-    with IKSolver() as ik:
-        for sc in scenarios:
-            T = sc.T_base_pregrasp()
-            from scipy.spatial.transform import Rotation
-
-            res = ik.solve(T[:3, 3], Rotation.from_matrix(T[:3, :3]).as_quat())
-            print(f"{sc.name}: pre-grasp IK residual {res.position_error_m * 1e3:.4f} mm")
-    return 0

@@ -1,0 +1,548 @@
+"""Wires the stages of one run (DESIGN.md section 2) and times each; the only place they meet.
+
+scenario -> demonstrate (or load ``--demos``) -> learn (DMP + candidates, twist GMR + transfer)
+-> check + select -> world -> execute -> verdict -> report (+ recording).
+
+Why it is written this way:
+
+- One ``numpy.random.Generator`` per run, ``default_rng(scenario.seed)``; the children for the
+  stages are spawned up front in a fixed order (demonstrate, learn, check, execute), so loading
+  demonstrations from files or skipping a stage never shifts another stage's random stream.
+- A stage that has not landed yet (its module or function is missing) is skipped and the report
+  says so under ``stages``; its figures stay ``null``. Nothing is faked: a run that could not be
+  judged is not a pass (``passed`` false, the reason under ``failures``).
+- The recorder is an observer: it gets a copy of what the stages produced, after the fact.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from lab import report as rep
+from lab.scenario import Scenario
+
+#: ``on_stage(scenario_name, stage, event)`` with event "start" | "done" | "skip" | "fail".
+StageCallback = Callable[[str, str, str], None]
+
+#: Order in which the run's child generators are spawned (fixed; see the module docstring).
+RNG_ORDER = ("demonstrate", "learn", "check", "execute")
+
+
+class StageMissing(Exception):
+    """A stage's code is not in the package yet (reported as "did not run", not as a failure)."""
+
+
+def _need(module: str, *names: str) -> tuple[Any, ...]:
+    """Import ``names`` from ``module`` or raise :class:`StageMissing` when it has not landed.
+
+    Only a missing module/attribute counts as "not landed"; any other import error is a bug and
+    propagates.
+    """
+    try:
+        mod = importlib.import_module(module)
+    except ModuleNotFoundError as exc:
+        if exc.name and (module == exc.name or module.startswith(exc.name + ".")):
+            raise StageMissing(f"{module} is not available yet") from exc
+        raise
+    missing = [n for n in names if not hasattr(mod, n)]
+    if missing:
+        raise StageMissing(f"{module} has no {', '.join(missing)} yet")
+    return tuple(getattr(mod, n) for n in names)
+
+
+def demo_rng(scenario: Scenario) -> np.random.Generator:
+    """The demonstrator's child generator of a run (``lab demos`` then ``--demos`` reproduces
+    the scripted run's demonstrations exactly)."""
+    return np.random.default_rng(scenario.seed).spawn(len(RNG_ORDER))[0]
+
+
+@dataclass
+class RunOutcome:
+    """What one scenario run produced (the report dict is exactly what was written)."""
+
+    scenario: str
+    report: dict[str, Any]
+    json_path: Path | None
+    rrd_path: Path | None
+
+    @property
+    def passed(self) -> bool:
+        return bool(self.report["passed"])
+
+
+@dataclass
+class _State:
+    """Everything the stages produced so far (the recorder reads it at the end)."""
+
+    scenario: Scenario
+    rngs: dict[str, np.random.Generator]
+    report: dict[str, Any]
+    timings: dict[str, float] = field(default_factory=dict)
+    failures: list[str] = field(default_factory=list)
+    q_start: np.ndarray | None = None
+    demos: Any = None
+    learned: Any = None
+    checks: Any = None
+    selection: Any = None
+    world_geometry: list[Any] = field(default_factory=list)
+    object_links: list[Any] = field(default_factory=list)
+    execution: Any = None
+    verdict: Any = None
+
+
+class _Stages:
+    """Runs named stages with timing, progress events and "not landed yet" bookkeeping."""
+
+    def __init__(self, st: _State, on_stage: StageCallback | None) -> None:
+        self.st = st
+        self.on_stage = on_stage
+
+    def _emit(self, stage: str, event: str) -> None:
+        if self.on_stage is not None:
+            self.on_stage(self.st.scenario.name, stage, event)
+
+    @contextlib.contextmanager
+    def run(self, stage: str, timing: str | None = None) -> Iterator[dict[str, Any]]:
+        """Run a stage; a :class:`StageMissing` inside marks it "did not run" and is swallowed."""
+        info: dict[str, Any] = {"ran": False}
+        self._emit(stage, "start")
+        t0 = time.perf_counter()
+        try:
+            yield info
+            info["ran"] = True
+            info.pop("reason", None)
+            self._emit(stage, "done")
+        except StageMissing as exc:
+            info["reason"] = str(exc)
+            self._emit(stage, "skip")
+        except BaseException:
+            self._emit(stage, "fail")
+            raise
+        finally:
+            key = timing or stage
+            self.st.timings[key] = self.st.timings.get(key, 0.0) + time.perf_counter() - t0
+            self.st.report["stages"][stage] = info
+
+
+# -- stages -------------------------------------------------------------------------------------
+
+
+def _reachability(st: _State, ik: Any) -> None:
+    """IK of the start, pre-grasp and grasp poses (figures the later stages build on)."""
+    sc = st.scenario
+    tol = sc.checks.ik_tolerance_m
+    out: dict[str, Any] = {}
+    seed = None
+    for name, T in (
+        ("start", sc.T_base_start()),
+        ("pregrasp", sc.T_base_pregrasp()),
+        ("grasp", sc.T_base_grasp()),
+    ):
+        res = ik.solve(T[:3, 3], Rotation.from_matrix(T[:3, :3]).as_quat(), seed=seed, tol_m=tol)
+        seed = res.q
+        ok = res.ok(tol)
+        out[name] = {
+            "reachable": ok,
+            "position_error_m": res.position_error_m,
+            "orientation_error_rad": res.orientation_error_rad,
+            "within_limits": res.within_limits,
+            "q_rad": res.q,
+        }
+        if name == "start":
+            st.q_start = res.q
+        if not ok:
+            st.failures.append(
+                f"IK: {name} pose not reachable (residual {res.position_error_m * 1e3:.3f} mm, "
+                f"{np.degrees(res.orientation_error_rad):.3f} deg, "
+                f"within limits {res.within_limits})"
+            )
+    st.report["reachability"] = out
+
+
+def _demonstrate(st: _State, demos: Any, demos_source: str | None) -> None:
+    if demos is None:
+        (demonstrate,) = _need("lab.demo.demonstrator", "demonstrate")
+        demos = demonstrate(st.scenario, st.rngs["demonstrate"])
+        demos_source = "scripted demonstrator"
+    st.demos = demos
+    d = st.report["demonstrations"]
+    d["source"] = demos_source
+    d["approach"] = {"count": len(demos.approach), "lengths": [len(x.t) for x in demos.approach]}
+    d["twist"].update(count=len(demos.twist), lengths=[len(x.t) for x in demos.twist])
+
+
+@dataclass
+class Learned:
+    """What the learner produced for this scenario (plain arrays plus the fitted primitives).
+
+    candidates : method -> ``lab.learn.Candidate`` (base frame, generalised to the real
+    pre-grasp). orientation_t / orientation_xyzw : the orientation DMP's rollout, (n,) s and
+    (n, 4), from the start orientation to the pre-grasp one (shared by every candidate: the
+    fields act on position only). twist : ``lab.learn.TwistSkill`` in the taught frame.
+    T_twist : (L, 4, 4) the GMR twist transferred to the real grasp pose (paper Eq. 12).
+    """
+
+    dmp: Any
+    qdmp: Any
+    candidates: dict[str, Any]
+    orientation_t: np.ndarray
+    orientation_xyzw: np.ndarray
+    twist: Any
+    T_twist: np.ndarray
+    twist_channel: int
+    approach_outliers: int
+
+
+def _clean_pose6(X: np.ndarray) -> tuple[np.ndarray, int]:
+    """Hampel-filter a (n, 6) pose sequence (sensor glitches would wreck a DMP fit)."""
+    (remove_spikes,) = _need("lab.learn", "remove_spikes")
+    res = remove_spikes(X)
+    return res.X, int(res.n_replaced)
+
+
+def _approach_demo(demos: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """One approach demonstration to fit: t (n,), positions (n, 3), quats (n, 4), outliers.
+
+    Several demonstrations are averaged on a common normalised time grid (their mean duration,
+    the median length), after spike removal each.
+    """
+    cleaned, outliers = [], 0
+    for d in demos:
+        X, n = _clean_pose6(d.pose6())
+        cleaned.append((np.asarray(d.t, dtype=float), X))
+        outliers += n
+    if len(cleaned) == 1:
+        t, X = cleaned[0]
+    else:
+        n = int(np.median([len(t) for t, _ in cleaned]))
+        u = np.linspace(0.0, 1.0, n)
+        X = np.mean(
+            [
+                np.column_stack([np.interp(u, (ti - ti[0]) / (ti[-1] - ti[0]), c) for c in Xi.T])
+                for ti, Xi in cleaned
+            ],
+            axis=0,
+        )
+        t = u * float(np.mean([ti[-1] - ti[0] for ti, _ in cleaned]))
+    Q = Rotation.from_euler("xyz", X[:, 3:6]).as_quat()
+    return t - t[0], X[:, :3], Q, outliers
+
+
+def superquadrics(scenario: Scenario) -> list[Any]:
+    """The scenario's obstacles as ``lab.learn.Superquadric`` (rotated, base frame)."""
+    (Superquadric,) = _need("lab.learn", "Superquadric")
+    return [
+        Superquadric(
+            center=np.asarray(o.position_m, dtype=float),
+            semi_axes=np.asarray(o.semi_axes_m, dtype=float),
+            exponents=np.asarray(o.exponents),
+            rotation=Rotation.from_euler("xyz", o.rpy_deg, degrees=True).as_matrix(),
+        )
+        for o in scenario.obstacles
+    ]
+
+
+def _learn(st: _State) -> None:
+    DMP, QuaternionDMP, plan_candidates, learn_twist, transfer_rigid, poses_to_matrices = _need(
+        "lab.learn",
+        "DMP",
+        "QuaternionDMP",
+        "plan_candidates",
+        "learn_twist",
+        "transfer_rigid",
+        "poses_to_matrices",
+    )
+    if st.demos is None:
+        raise StageMissing("no demonstrations (the demonstrate stage did not run)")
+    sc = st.scenario
+    cfg = sc.learner
+    # Approach: DMP on positions, quaternion DMP on orientation, generalised to the real goal.
+    t, Y, Q, outliers = _approach_demo(st.demos.approach)
+    dmp = DMP(n_basis=cfg.dmp.n_basis, K=cfg.dmp.K, alpha_x=cfg.dmp.alpha_x, form=cfg.dmp.form)
+    dmp.fit(t, Y)
+    qdmp = QuaternionDMP(n_basis=cfg.dmp.n_basis, K=cfg.dmp.K, alpha_x=cfg.dmp.alpha_x)
+    qdmp.fit(t, Q)
+    T_start, T_pre = sc.T_base_start(), sc.T_base_pregrasp()
+    candidates = plan_candidates(
+        dmp,
+        T_start[:3, 3],
+        T_pre[:3, 3],
+        superquadrics(sc),
+        cfg.potentials.as_dicts(),
+        cfg.dmp.dt,
+    )
+    t_end = float(next(iter(candidates.values())).t[-1])
+    qt, QQ = qdmp.rollout(
+        q0=Rotation.from_matrix(T_start[:3, :3]).as_quat(),
+        goal=Rotation.from_matrix(T_pre[:3, :3]).as_quat(),
+        tau=dmp.tau_,
+        dt=cfg.dmp.dt,
+        t_end=t_end,
+    )
+    # Twist: spikes -> DTW -> GMM(BIC) -> GMR, then the rigid transfer to the real grasp.
+    demos6 = [d.pose6() for d in st.demos.twist]
+    skill = learn_twist(
+        demos6,
+        dt=sc.demonstrator.sample_period_s,
+        length=cfg.twist.length,
+        k_max=cfg.twist.k_max,
+        rng=st.rngs["learn"],
+        dtw_window=cfg.twist.dtw_window,
+    )
+    T_taught = poses_to_matrices(
+        skill.mean[:, :3], Rotation.from_euler("xyz", skill.mean[:, 3:6]).as_quat()
+    )
+    T_twist = transfer_rigid(sc.T_base_grasp(), T_taught[0], T_taught)
+    turn = np.abs(skill.mean[-1, 3:6] - skill.mean[0, 3:6])
+    st.learned = Learned(
+        dmp=dmp,
+        qdmp=qdmp,
+        candidates=dict(candidates),
+        orientation_t=np.asarray(qt),
+        orientation_xyzw=np.asarray(QQ),
+        twist=skill,
+        T_twist=T_twist,
+        twist_channel=3 + int(np.argmax(turn)),
+        approach_outliers=outliers,
+    )
+    _report_learned(st)
+
+
+CHANNELS = ("x", "y", "z", "alpha", "beta", "gamma")
+
+
+def _report_learned(st: _State) -> None:
+    L: Learned = st.learned
+    r = st.report
+    r["demonstrations"]["approach"]["outliers_removed"] = L.approach_outliers
+    r["demonstrations"]["twist"]["outliers_removed"] = L.twist.outliers_removed
+    r["approach"]["candidates"] = [
+        {
+            "method": c.method,
+            "error_m": c.error_m,
+            "max_error_m": c.max_error_m,
+            "end_error_pct": c.end_error_pct,
+            "min_clearance_m": None,
+            "within_limits": None,
+            "collision_free": None,
+            "feasible": None,
+            "selected": False,
+            "reasons": [],
+            "planned_min_C": c.min_C,
+            "planned_collides": c.collided,
+            "duration_s": float(c.t[-1]),
+        }
+        for c in L.candidates.values()
+    ]
+    ch = L.twist_channel
+    tw = r["twist"]
+    tw["gmm_components"] = L.twist.n_components
+    tw["bic"] = {str(k): v for k, v in sorted(L.twist.bic.items())}
+    tw["smoothness_channel"] = CHANNELS[ch]
+    for measure in ("peak_to_peak", "variance"):
+        src = L.twist.stats[measure]
+        tw[measure] = {k: float(np.asarray(src[k])[ch]) for k in ("raw", "mean", "gmr")}
+        tw[f"{measure}_by_channel"] = {
+            k: dict(zip(CHANNELS, np.asarray(src[k], dtype=float).tolist(), strict=True))
+            for k in ("raw", "mean", "gmr")
+        }
+    tw["learned_turn_deg"] = float(np.degrees(L.twist.mean[-1, ch] - L.twist.mean[0, ch]))
+    tw["gmr_length"] = len(L.twist.t)
+
+
+def _execute_world(st: _State, gui: bool) -> None:
+    """Build the world (and, once the executor lands, run the plan in it)."""
+    (build_world,) = _need("lab.sim.world", "build_world")
+    import pybullet as pb  # only here: the world build needs a client the pipeline owns
+
+    client = pb.connect(pb.GUI if gui else pb.DIRECT)
+    try:
+        world = build_world(st.scenario, client)
+        st.world_geometry = list(world.geometry)
+        world.remove()
+    finally:
+        if pb.isConnected(client):
+            pb.disconnect(client)
+
+
+# -- report and recording -----------------------------------------------------------------------
+
+
+def _finish_report(st: _State) -> None:
+    r = st.report
+    stages = r["stages"]
+    if not stages["verdict"]["ran"]:
+        missing = [k for k in rep.STAGES if k != "record" and not stages[k]["ran"]]
+        st.failures.append(
+            "not judged: stage(s) " + ", ".join(missing) + " did not run, so no verdict"
+        )
+    r["failures"] = list(st.failures)
+    r["passed"] = bool(stages["verdict"]["ran"] and not st.failures)
+
+
+def _geometry_parts(geometry: list[Any]) -> Any:
+    """World collision shapes (lab.sim.objects.BodyGeometry) as recorder bodies, static."""
+    from lab import record as rec
+
+    colors = {"fixture": (110, 110, 120), "pedestal": (140, 140, 150)}
+    bodies = []
+    for i, g in enumerate(geometry):
+        if g.moving:
+            continue
+        color = (220, 60, 60) if g.name.startswith("obstacle") else colors.get(g.name, (160,) * 3)
+        size = np.asarray(g.size, dtype=float)
+        if g.shape == "box":
+            part = rec.Part("box", size / 2, color=color)
+        elif g.shape == "ellipsoid":
+            part = rec.Part("ellipsoid", size, color=color)
+        elif g.shape == "cylinder":
+            part = rec.Part("cylinder", np.array([size[0], size[0], size[1] / 2]), color=color)
+        elif g.shape == "convex" and g.vertices is not None:
+            part = rec.Part("mesh", size / 2, color=color, vertices=g.vertices, faces=g.faces)
+        else:
+            continue
+        name = "".join(ch if ch.isalnum() or ch in "_-" else "_" for ch in g.name)
+        bodies.append(rec.Body(f"{name}_{i}", (part,), np.asarray(g.T_base, dtype=float)))
+    return tuple(bodies)
+
+
+def _twist_profile(st: _State) -> Any:
+    """Turned angle (deg, in the task's sense) against progress (%) for the 2-D twist plot."""
+    from lab import record as rec
+
+    L: Learned = st.learned
+    ch, sign = L.twist_channel, st.scenario.turn_sign
+
+    def curve(X: np.ndarray) -> np.ndarray:
+        a = np.asarray(X, dtype=float)[:, ch]
+        return np.column_stack([np.linspace(0.0, 100.0, len(a)), sign * np.degrees(a - a[0])])
+
+    raw = []
+    for d in st.demos.twist:
+        X = d.pose6()
+        X[:, 3:6] -= 2 * np.pi * np.round((X[0, 3:6] - L.twist.mean[0, 3:6]) / (2 * np.pi))
+        raw.append(curve(X))
+    aligned = [curve(a) for a in L.twist.aligned]
+    mean = curve(np.mean(L.twist.aligned, axis=0))
+    return rec.Profile(
+        raw=tuple(raw),
+        aligned=tuple(aligned),
+        mean=mean,
+        gmr=curve(L.twist.mean),
+        gmr_sigma_deg=np.degrees(np.sqrt(np.clip(L.twist.cov[:, ch, ch], 0.0, None))),
+    )
+
+
+def _recording_data(st: _State) -> Any:
+    """Copy what the stages produced into the recorder's plain-array form."""
+    from lab import record as rec
+
+    robot = None
+    if st.q_start is not None:
+        # Before the executor lands: the robot standing at the IK answer for the start pose.
+        names = tuple(f"iiwa_joint_{i}" for i in range(1, 8))
+        robot = rec.JointMotion(np.zeros(1), names, np.asarray(st.q_start, dtype=float)[None, :])
+    demos_approach = tuple(np.asarray(d.position) for d in st.demos.approach) if st.demos else ()
+    demos_twist = tuple(np.asarray(d.position) for d in st.demos.twist) if st.demos else ()
+    candidates: tuple[Any, ...] = ()
+    gmr = profile = None
+    if st.learned is not None:
+        by_method = {c["method"]: c for c in st.report["approach"]["candidates"]}
+        candidates = tuple(
+            rec.CandidatePath(
+                m,
+                np.asarray(c.Y),
+                by_method[m]["feasible"],
+                bool(by_method[m]["selected"]),
+            )
+            for m, c in st.learned.candidates.items()
+        )
+        tw = st.learned.twist
+        gmr = rec.GMRBand(np.asarray(tw.mean[:, :3]), np.asarray(tw.cov[:, :3, :3]))
+        profile = _twist_profile(st)
+    return rec.RecordingData(
+        scenario=st.scenario.name,
+        seed=st.scenario.seed,
+        verdict_md=rep.verdict_markdown(st.report),
+        provenance_md=rep.provenance_markdown(st.report),
+        robot=robot,
+        bodies=_geometry_parts(st.world_geometry),
+        demos_approach=demos_approach,
+        demos_twist=demos_twist,
+        gmr=gmr,
+        candidates=candidates,
+        profile=profile,
+    )
+
+
+def run_scenario(
+    scenario: Scenario,
+    *,
+    scenario_file: str | Path | None = None,
+    out_dir: str | Path | None = "recordings",
+    record: bool = True,
+    demos: Any = None,
+    demos_source: str | None = None,
+    gui: bool = False,
+    on_stage: StageCallback | None = None,
+) -> RunOutcome:
+    """Run one scenario end to end; write ``out_dir/<name>.json`` (+ ``.rrd`` when ``record``).
+
+    ``demos`` (a ``DemoSet``, e.g. from ``load_demos``) replaces the scripted demonstrator.
+    ``out_dir=None`` writes nothing (benchmarks); the report is returned either way.
+    """
+    t_total = time.perf_counter()
+    rng = np.random.default_rng(scenario.seed)
+    children = rng.spawn(len(RNG_ORDER))
+    st = _State(
+        scenario=scenario,
+        rngs=dict(zip(RNG_ORDER, children, strict=True)),
+        report=rep.skeleton(scenario),
+    )
+    st.report["provenance"] = rep.provenance(scenario, scenario_file)
+    stages = _Stages(st, on_stage)
+
+    from lab.sim.ik import IKSolver
+
+    with IKSolver() as ik:
+        with stages.run("demonstrate"):
+            _demonstrate(st, demos, demos_source)
+        with stages.run("learn"):
+            _learn(st)
+        with stages.run("check"):
+            _reachability(st, ik)
+            raise StageMissing("lab.check: check_candidates/select are not wired yet")
+        with stages.run("world", timing="execute"):
+            _execute_world(st, gui)
+        with stages.run("execute"):
+            raise StageMissing("lab.execute: execute is not wired yet")
+        with stages.run("verdict", timing="execute"):
+            raise StageMissing("lab.verdict: judge needs an execution")
+
+    out = Path(out_dir) if out_dir is not None else None
+    rrd_path: Path | None = None
+    st.report["stages"]["record"] = {"ran": False, "reason": "--no-record"}
+    _finish_report(st)
+    if record:
+        with stages.run("record"):
+            from lab import record as rec
+
+            data = _recording_data(st)
+            if out is not None:
+                rrd_path = rec.write_recording(out / f"{scenario.name}.rrd", data)
+                st.report["recording"] = rrd_path.name
+    st.timings["total"] = time.perf_counter() - t_total
+    st.report["timings_s"] = {k: st.timings.get(k, 0.0) for k in rep.TIMING_KEYS}
+    json_path = None
+    if out is not None:
+        json_path = rep.write_json_atomic(out / f"{scenario.name}.json", st.report)
+    return RunOutcome(scenario.name, st.report, json_path, rrd_path)
