@@ -86,7 +86,7 @@ class QuaternionDMP:
         n_basis: int = 50,
         K: float = 1050.0,
         alpha_x: float = math.log(100.0),
-        overlap: float = 0.5,
+        overlap: float = 0.1,
     ) -> None:
         self._basis = DMP(n_basis=n_basis, K=K, alpha_x=alpha_x, overlap=overlap)
         self.n_basis, self.K, self.D = self._basis.n_basis, self._basis.K, self._basis.D

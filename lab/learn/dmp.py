@@ -74,6 +74,8 @@ class DMP:
     weights : ``"lwr"`` (paper Eq. 4) or ``"ls"`` (least squares).
     overlap : basis overlap at neighbouring centres, in (0, 1).
     D : damping; default critical ``2 sqrt(K)``.
+    anchor_start : set the first weight so that ``f(1)`` equals the target at t = 0 (no
+        acceleration jump at the start from the fit's bias).
     """
 
     BAND = 17
@@ -85,8 +87,9 @@ class DMP:
         alpha_x: float = math.log(100.0),
         form: str = "pastor",
         weights: str = "lwr",
-        overlap: float = 0.5,
+        overlap: float = 0.1,
         D: float | None = None,
+        anchor_start: bool = True,
     ) -> None:
         if int(n_basis) != n_basis or n_basis < 2:
             raise ValueError(f"DMP.n_basis must be an integer >= 2, got {n_basis}")
@@ -109,6 +112,7 @@ class DMP:
         self.form = form
         self.weights = weights
         self.overlap = float(overlap)
+        self.anchor_start = bool(anchor_start)
         i = np.arange(self.n_basis)
         self.centers = np.exp(-self.alpha_x * i / (self.n_basis - 1))
         h = -math.log(self.overlap) / np.diff(self.centers) ** 2
@@ -173,6 +177,12 @@ class DMP:
         else:
             Phi = self._features(x)
             W = np.linalg.lstsq(Phi, F, rcond=None)[0].T
+        if self.anchor_start:
+            # make f(1) equal the target at t = 0 by adjusting the first weight only: the
+            # rollout then starts with the demonstration's acceleration instead of the local
+            # fit's bias (which LWR's near piecewise-constant fit leaves at the steep start)
+            psi1 = np.exp(-self.widths * (1.0 - self.centers) ** 2)
+            W[:, 0] = (F[0] * psi1.sum() - W[:, 1:] @ psi1[1:]) / psi1[0]
         if self.form == "ijspeert":
             W[~(np.abs(g - y0) > 1e-12)] = 0.0
         self.w_ = W  # (d, N)
@@ -300,6 +310,7 @@ class DMP:
             "form": self.form,
             "weights": self.weights,
             "overlap": self.overlap,
+            "anchor_start": self.anchor_start,
             "w": self.w_.tolist(),
             "tau": self.tau_,
             "y0": self.y0_.tolist(),
@@ -322,6 +333,7 @@ class DMP:
                 weights=data["weights"],
                 overlap=data["overlap"],
                 D=data["D"],
+                anchor_start=data.get("anchor_start", True),
             )
             w = np.asarray(data["w"], dtype=float)
             if w.ndim != 2 or w.shape[1] != dmp.n_basis:

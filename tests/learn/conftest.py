@@ -1,0 +1,47 @@
+"""Shared fixtures for the learner tests: reference-library loaders and demonstrations."""
+
+import importlib
+import sys
+import types
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+
+@pytest.fixture(scope="session")
+def mp_dmp():
+    """movement_primitives' DMP module without its package __init__.
+
+    ``movement_primitives.dmp/__init__`` imports the Cartesian DMPs, which need pytransform3d
+    (not installed here); the plain DMP module itself needs only numpy, so load it directly.
+    """
+    mp = pytest.importorskip("movement_primitives")
+    name = "movement_primitives.dmp"
+    if name not in sys.modules or not hasattr(sys.modules[name], "__path__"):
+        pkg = types.ModuleType(name)
+        pkg.__path__ = [str(Path(mp.__file__).parent / "dmp")]
+        sys.modules[name] = pkg
+    return importlib.import_module("movement_primitives.dmp._dmp")
+
+
+def min_jerk(t: np.ndarray, y0: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """Minimum-jerk profile from y0 to g over t in [t0, t1], (n,) -> (n, d)."""
+    s = (t - t[0]) / (t[-1] - t[0])
+    p = 10 * s**3 - 15 * s**4 + 6 * s**5
+    return y0 + np.outer(p, g - y0)
+
+
+@pytest.fixture
+def approach_demo():
+    """A 3-D approach demonstration (m): minimum jerk plus a lift and a sideways wiggle, all
+    with zero velocity and acceleration at both ends (a hand-guided demo starts at rest)."""
+    t = np.linspace(0.0, 2.0, 201)
+    y0 = np.array([-0.45, 0.30, 0.60])
+    g = np.array([-0.68226, 0.07435, 0.36378])
+    s = (t - t[0]) / (t[-1] - t[0])
+    Y = min_jerk(t, y0, g)
+    bump = 64.0 * s**3 * (1 - s) ** 3
+    Y[:, 2] += 0.08 * bump
+    Y[:, 0] -= 0.03 * bump * (1 - 2 * s)
+    return t, Y

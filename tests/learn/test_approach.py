@@ -1,0 +1,107 @@
+"""Approach candidates: paper Table 1 (generalisation) and the Table 2 reference case."""
+
+import math
+
+import numpy as np
+import pytest
+
+from lab.learn.approach import end_error_pct, plan_candidates
+from lab.learn.dmp import DMP
+from lab.learn.potentials import METHODS, Superquadric
+
+# paper Table 1 target points, mm (row 4's target is printed equal to row 3's end point)
+TABLE1_MM = {
+    "1": (-682.26, 74.35, 363.78),
+    "2": (-683.62, -73.51, 361.67),
+    "3": (-593.05, -72.52, 362.11),
+    "4": (-595.29, -68.36, 361.78),
+}
+
+
+@pytest.mark.parametrize("row", list(TABLE1_MM), ids=[f"row{r}" for r in TABLE1_MM])
+def test_table1_generalised_end_error_below_001_percent(approach_demo, row):
+    t, Y = approach_demo
+    dmp = DMP(n_basis=50, K=1050.0).fit(t, Y)  # taught towards row 1's target
+    goal = np.asarray(TABLE1_MM[row]) / 1000.0
+    c = plan_candidates(dmp, Y[0], goal, [], None, dt=0.002)["none"]
+    assert c.end_error_pct < 0.01  # the paper: 0.108-1.410 % at a tolerance stop
+    assert not c.collided and c.min_C == math.inf
+    # the shape is kept: the path still lifts above the straight line like the demo
+    assert c.Y[:, 2].max() > max(Y[0, 2], goal[2]) - 1e-9
+
+
+def test_end_error_pct_definition():
+    assert end_error_pct([1.0, 0, 0], [0.99, 0, 0], [0, 0, 0]) == pytest.approx(1.0)
+    assert end_error_pct([1.0, 1.0], [1.0, 1.0], [1.0, 1.0]) == 0.0
+    assert end_error_pct([1.0, 1.0], [1.1, 1.0], [1.0, 1.0]) == math.inf
+    with pytest.raises(ValueError, match="shape"):
+        end_error_pct([1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0])
+
+
+@pytest.fixture(scope="module")
+def reference_case():
+    """DESIGN.md section 4: curve (t cos pi t, t sin pi t), 500 samples, ellipse (-0.5, 0.7)
+    with semi-axes (0.3, 0.2), K = 1050, dt = 0.002."""
+    t = np.linspace(0.0, 1.0, 500)
+    Y = np.column_stack([t * np.cos(np.pi * t), t * np.sin(np.pi * t)])
+    dmp = DMP(n_basis=50, K=1050.0).fit(t, Y)
+    ob = Superquadric([-0.5, 0.7], [0.3, 0.2])
+    return dmp, Y, ob
+
+
+# Table 2 defaults are too weak / too short-ranged for the point methods on this case
+# (p0 = 0.1 m is smaller than the ellipse, lam = 0.2 and gamma = 20 barely bend the path; see
+# test_table2_point_defaults_do_not_avoid_the_reference_ellipse). Scaled values:
+REFERENCE_PARAMS = {
+    "point_static": {"p0": 0.35, "eta": 10.0},
+    "point_dynamic": {"lam": 5.0, "beta": 2.0},
+    "steering": {"gamma": 100.0, "beta": 1.0},
+}
+
+
+def test_reference_case_all_fields_avoid_and_volume_dynamic_is_closest(reference_case):
+    dmp, Y, ob = reference_case
+    c = plan_candidates(dmp, Y[0], Y[-1], [ob], REFERENCE_PARAMS, dt=0.002)
+    assert list(c) == list(METHODS)
+    assert c["none"].collided and c["none"].min_C < -0.3  # the plain rollout enters it
+    for m in METHODS[1:]:
+        assert not c[m].collided, (m, c[m].min_C)
+        assert c[m].min_C > 0.0
+        assert c[m].end_error_pct < 0.01
+    errs = {m: c[m].error_m for m in METHODS[1:]}
+    assert min(errs, key=errs.get) == "volume_dynamic", errs
+    assert c["none"].error_m == 0.0 and c["none"].max_error_m == 0.0
+
+
+def test_table2_point_defaults_do_not_avoid_the_reference_ellipse(reference_case):
+    """Regression note for DESIGN.md's claim: with Table 2's own values only the two volume
+    fields avoid the ellipse; the point methods need scaled parameters."""
+    dmp, Y, ob = reference_case
+    c = plan_candidates(dmp, Y[0], Y[-1], [ob], None, dt=0.002)
+    assert {m for m in METHODS if c[m].collided} == {
+        "none",
+        "point_static",
+        "point_dynamic",
+        "steering",
+    }
+
+
+def test_candidates_in_3d_with_rotated_obstacle_and_bad_params(approach_demo):
+    from scipy.spatial.transform import Rotation
+
+    t, Y = approach_demo
+    dmp = DMP().fit(t, Y)
+    ob = Superquadric(
+        Y[100] + [0, 0, -0.02],
+        [0.06, 0.04, 0.05],
+        [1, 2, 1],
+        Rotation.from_rotvec([0, 0, 0.6]).as_matrix(),
+    )
+    c = plan_candidates(dmp, Y[0], Y[-1], [ob], None, dt=0.002)
+    assert c["none"].collided
+    assert not c["volume_static"].collided and not c["volume_dynamic"].collided
+    for cand in c.values():
+        assert cand.Y.shape == (cand.t.size, 3) and cand.V.shape == cand.Y.shape
+        np.testing.assert_allclose(cand.min_C, np.min(ob.C(cand.Y)))
+    with pytest.raises(ValueError, match="unknown method"):
+        plan_candidates(dmp, Y[0], Y[-1], [ob], {"magnetic": {}}, dt=0.002)
