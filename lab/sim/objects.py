@@ -347,6 +347,8 @@ def load_object(scenario: Scenario, client: int, tmpdir: Path) -> ObjectBodies:
             tab_x=tx,
             tab_y=ty,
             tab_zsize=tz,
+            stop_lower=math.radians(obj.end_stop_deg) * min(0.0, scenario.turn_sign),
+            stop_upper=math.radians(obj.end_stop_deg) * max(0.0, scenario.turn_sign),
         )
         part = "faucet_tab"
         shapes = [
@@ -373,13 +375,12 @@ def load_object(scenario: Scenario, client: int, tmpdir: Path) -> ObjectBodies:
     pb.changeDynamics(body, -1, linearDamping=0.0, angularDamping=0.0, physicsClientId=client)
     for j in link_names:
         if j >= 0:
+            # Separate calls: combined with maxJointVelocity, the friction is not applied.
             pb.changeDynamics(
-                body,
-                j,
-                lateralFriction=mat.friction,
-                jointDamping=0.0,
-                maxJointVelocity=MAX_JOINT_VELOCITY,
-                physicsClientId=client,
+                body, j, lateralFriction=mat.friction, jointDamping=0.0, physicsClientId=client
+            )
+            pb.changeDynamics(
+                body, j, maxJointVelocity=MAX_JOINT_VELOCITY, physicsClientId=client
             )
     geometry = [
         BodyGeometry(
@@ -507,8 +508,9 @@ def load_scene(scenario: Scenario, client: int, tmpdir: Path) -> list[StaticBody
                 "0.7 0.85 0.9 1",
             )
         )
-        # The neck rises from the bottle into the cap (the cap's collisions with it are off).
-        top = scenario.grip_height_m
+        # Only the neck's support ring is a shape: the threaded neck inside the cap is what the
+        # thread joint replaces, and a full neck would sit 1 mm beside the closed pads.
+        top = 0.5 * catalog.FINGER_TIP_CLEARANCE_M
         rn = catalog.NECK_DIAMETER_M / 2.0
         out.append(
             _load_static(

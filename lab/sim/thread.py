@@ -8,8 +8,9 @@ torque, so the part only turns when more than that torque is applied. The residu
 ``advance - lead * theta`` is the coupling error, logged as a health figure.
 
 An optional end stop (the faucet) is enforced here too, because PyBullet joint limits are soft:
-past a stop the turn joint's motor switches to a strong position hold at the stop; the stop is
-also *checked* (``exceeded``) so a handle forced through it is reported, not hidden.
+at a stop the turn joint's motor switches to a strong position hold (and the URDF limit helps);
+the stop is also *checked* after every step (``end_stop_exceeded``, latched) so a handle forced
+through it is reported, not hidden.
 """
 
 from __future__ import annotations
@@ -84,6 +85,10 @@ class Thread:
         self._angle = raw - self._raw0
         self._raw = raw
         self._omega = omega
+        if self.stop_range_rad is not None:
+            lo, hi = self.stop_range_rad
+            over = max(self._angle - hi, lo - self._angle, 0.0)
+            self._peak_overshoot = max(self._peak_overshoot, over)
 
     def update(self) -> None:
         """Re-aim the prismatic motor at ``lead * theta`` and apply the end stop.
@@ -114,8 +119,6 @@ class Thread:
         """
         assert self.stop_range_rad is not None
         lo, hi = self.stop_range_rad
-        over = max(self._angle - hi, lo - self._angle, 0.0)
-        self._peak_overshoot = max(self._peak_overshoot, over)
         if self._holding:
             tau = pb.getJointState(self.body, self.turn_joint, physicsClientId=self.client)[3]
             if self._hold_side * tau > 0.0:
@@ -158,11 +161,13 @@ class Thread:
         return self.advance() - self.lead_m_per_rad * self._angle
 
     def end_stop_exceeded(self, tolerance_rad: float = END_STOP_TOLERANCE_RAD) -> bool:
-        """True when the turn is now past an end stop by more than ``tolerance_rad``."""
-        if self.stop_range_rad is None:
-            return False
-        lo, hi = self.stop_range_rad
-        return self._angle > hi + tolerance_rad or self._angle < lo - tolerance_rad
+        """True once the turn has been past an end stop by more than ``tolerance_rad``.
+
+        Latched over the episode (checked after every step): the stop holds a handle pushed
+        slowly against it, but a sudden large torque on a light handle carries it up to one
+        step's travel past the stop before the hold engages, and that must be reported.
+        """
+        return self.stop_range_rad is not None and self._peak_overshoot > tolerance_rad
 
     def peak_overshoot(self) -> float:
         """Largest overshoot past an end stop seen at any update [rad] (0 without a stop)."""

@@ -112,7 +112,7 @@ class World:
         return self.thread.coupling_error()
 
     def end_stop_exceeded(self) -> bool:
-        """True when the faucet handle is past its end stop (always False for threads)."""
+        """True once the faucet handle has passed its end stop (latched; False for threads)."""
         return self.thread.end_stop_exceeded()
 
     def part_pose(self) -> np.ndarray:
