@@ -379,9 +379,7 @@ def load_object(scenario: Scenario, client: int, tmpdir: Path) -> ObjectBodies:
             pb.changeDynamics(
                 body, j, lateralFriction=mat.friction, jointDamping=0.0, physicsClientId=client
             )
-            pb.changeDynamics(
-                body, j, maxJointVelocity=MAX_JOINT_VELOCITY, physicsClientId=client
-            )
+            pb.changeDynamics(body, j, maxJointVelocity=MAX_JOINT_VELOCITY, physicsClientId=client)
     geometry = [
         BodyGeometry(
             name=name,
