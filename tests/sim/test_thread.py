@@ -187,3 +187,19 @@ def test_faucet_does_not_advance() -> None:
         _drive_slowly_to(w, 45.0)
         assert abs(w.object_advance()) < 1e-6
         assert w.object.lead_m_per_rad == 0.0
+
+
+def test_geometry_now_follows_the_turned_head() -> None:
+    sc = load_scenario(SCENARIO_DIR / "bolt_m30_nylon.yaml")
+    for w in _world(sc):
+        turn_by_torque(w, sc.turn_sign * math.radians(300.0))
+        before = {g.name: g for g in w.geometry}
+        now = {g.name: g for g in w.geometry_now()}
+        head0, head = before["bolt_head"].T_base, now["bolt_head"].T_base
+        np.testing.assert_allclose(
+            head[:3, 3] - head0[:3, 3], (0, 0, w.object_advance()), atol=1e-9
+        )
+        np.testing.assert_allclose(head[:3, 3], w.part_pose()[:3, 3], atol=1e-9)
+        yaw = math.atan2(head[1, 0], head[0, 0])
+        assert yaw == pytest.approx(math.remainder(w.object_angle(), 2 * math.pi), abs=1e-6)
+        assert now["fixture"] is before["fixture"]
