@@ -1,0 +1,111 @@
+"""What an execution measured: the figures the verdict judges and the trace the recorder draws.
+
+Plain data (no pybullet), so the verdict, the report and the recorder can import it cheaply.
+SI units inside; the few figures that the report shows in other units say so in their name
+(``_deg``, ``_mm``, ``_pct``), as DESIGN.md section 3 asks.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+#: Phase labels in execution order; ``Trace.phase`` holds indices into this tuple.
+PHASES: tuple[str, ...] = (
+    "approach",
+    "settle",
+    "descend",
+    "close",
+    "twist",
+    "release",
+    "turn_back",
+    "regrip",
+    "retract",
+)
+
+
+@dataclass(frozen=True)
+class ExecutionFigures:
+    """Everything measured in the physics run, in the report's units.
+
+    ``turned_angle_deg`` is the object joint's rotation counted positive in the task's sense
+    (``task.direction``); ``axial_advance_mm`` and ``expected_advance_mm`` are signed along the
+    object's +z (tightening a right-hand thread is negative). Joint arrays are over A1..A7.
+    """
+
+    executed: bool
+    plan_failures: tuple[str, ...]
+    target_angle_deg: float
+    turned_angle_deg: float
+    axial_advance_mm: float
+    expected_advance_mm: float
+    slip_deg: float
+    regrasps: int
+    grip_force_commanded_n: float
+    grip_force_reached_n: float
+    thread_coupling_error_mm: float
+    executed_end_error_pct: float
+    executed_end_error_m: float
+    executed_min_clearance_m: float
+    clearance_by_obstacle_m: dict[str, float]
+    obstacle_contact: bool
+    obstacle_contacts: tuple[str, ...]
+    end_stop_passed: bool
+    max_object_angle_deg: float
+    release_disturbance_deg: float
+    peak_joint_torque_nm: tuple[float, ...]
+    max_joint_torque_nm: tuple[float, ...]
+    peak_joint_speed_deg_s: tuple[float, ...]
+    max_joint_speed_deg_s: tuple[float, ...]
+    joint_min_deg: tuple[float, ...]
+    joint_max_deg: tuple[float, ...]
+    joint_lower_deg: tuple[float, ...]
+    joint_upper_deg: tuple[float, ...]
+    phase_sim_time_s: dict[str, float] = field(default_factory=dict)
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready dict: infinities (no obstacle) become ``None``."""
+        out = asdict(self)
+
+        def clean(v: object) -> object:
+            if isinstance(v, float) and not math.isfinite(v):
+                return None
+            if isinstance(v, dict):
+                return {k: clean(x) for k, x in v.items()}
+            if isinstance(v, tuple | list):
+                return [clean(x) for x in v]
+            return v
+
+        return {k: clean(v) for k, v in out.items()}
+
+
+@dataclass(frozen=True)
+class Trace:
+    """States sampled every ``Execution.trace_every`` physics steps, for the Rerun recorder.
+
+    Shapes (k = number of samples): ``sim_time (k,)`` s from the start of the execution;
+    ``q (k,7)`` rad arm joints; ``fingers (k,2)`` m finger joints (0 = closed);
+    ``tcp_pos (k,3)`` m and ``tcp_xyzw (k,4)`` TCP pose in the base frame;
+    ``object_angle (k,)`` rad and ``object_advance (k,)`` m of the object's joints (from the
+    start of the execution); ``slip (k,)`` rad, gripper rotation about the object axis minus
+    object rotation accumulated over the current gripped phase (0 when not gripping);
+    ``joint_torque (k,7)`` Nm applied motor torques; ``grip_force (k,)`` N mean normal force
+    per pad on the object; ``clearance (k,)`` m to the nearest obstacle (``inf`` without
+    obstacles); ``phase (k,)`` int indices into ``phases``.
+    """
+
+    sim_time: np.ndarray
+    q: np.ndarray
+    fingers: np.ndarray
+    tcp_pos: np.ndarray
+    tcp_xyzw: np.ndarray
+    object_angle: np.ndarray
+    object_advance: np.ndarray
+    slip: np.ndarray
+    joint_torque: np.ndarray
+    grip_force: np.ndarray
+    clearance: np.ndarray
+    phase: np.ndarray
+    phases: tuple[str, ...] = PHASES

@@ -1,0 +1,264 @@
+"""The physics loop of an execution: commands, one step, and what is measured on the way.
+
+Measured every step (cheap, one ``getJointStates`` call): joint positions, speeds and applied
+motor torques, for the peaks the verdict compares with the data sheet. Measured every
+``sample_every`` steps: the trace sample, TCP pose, object angle and advance, slip, grip force
+from the pad contacts, clearance to every obstacle (``getClosestPoints``), obstacle contacts,
+the thread's coupling error and the end stop.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import pybullet as pb
+
+from lab.exec.figures import PHASES, Trace
+from lab.exec.twist import tcp_yaw_in_object
+from lab.sim.world import World
+
+#: Arm position-motor gains (velocity motor: v* = kp (q_t - q)/dt + kd (v_t - v)); 0.3 tracks a
+#: feed-forward path to ~0.02° at data-sheet speeds without ringing against contacts.
+ARM_POSITION_GAIN = 0.3
+ARM_VELOCITY_GAIN = 1.0
+#: Clearance queries look this far [m]; farther counts as this value.
+CLEARANCE_RANGE_M = 0.5
+
+
+@dataclass
+class GripState:
+    """Slip bookkeeping of one gripped phase (angles unwrapped, rad)."""
+
+    psi0: float
+    theta0: float
+    last_psi: float
+    psi: float
+    peak_abs_slip: float = 0.0
+
+
+@dataclass
+class Runner:
+    """Steps a :class:`World` and keeps every measurement of the execution."""
+
+    world: World
+    sample_every: int = 8
+    t: float = 0.0
+    phase: str = "approach"
+    grip: GripState | None = None
+    peak_torque: np.ndarray = field(default_factory=lambda: np.zeros(7))
+    peak_speed: np.ndarray = field(default_factory=lambda: np.zeros(7))
+    q_min: np.ndarray = field(default_factory=lambda: np.full(7, np.inf))
+    q_max: np.ndarray = field(default_factory=lambda: np.full(7, -np.inf))
+    clearance: dict[str, float] = field(default_factory=dict)
+    contacts: set[str] = field(default_factory=set)
+    coupling_error: float = 0.0
+    end_stop: bool = False
+    max_abs_angle: float = 0.0
+    slip_total: float = 0.0
+    phase_time: dict[str, float] = field(default_factory=dict)
+    phase_wall: dict[str, float] = field(default_factory=dict)
+    phase_steps: dict[str, int] = field(default_factory=dict)
+    _k: int = 0
+    _rows: dict[str, list] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        w = self.world
+        self.c = w.client
+        self.r = w.robot
+        self.T_obj = w.scenario.T_base_object()
+        self.dt = w.dt
+        self.kp = [ARM_POSITION_GAIN] * 7
+        self.kd = [ARM_VELOCITY_GAIN] * 7
+        self.forces = self.r.max_torque.tolist()
+        self.clearance = {name: math.inf for name in w.obstacles}
+        self._obstacle_names = {b: n for n, b in w.obstacles.items()}
+        for key in (
+            "sim_time q fingers tcp_pos tcp_xyzw object_angle object_advance slip "
+            "joint_torque grip_force clearance phase"
+        ).split():
+            self._rows[key] = []
+        self.theta_start = w.object_angle()
+        self.adv_start = w.object_advance()
+        self._wall0 = time.perf_counter()
+
+    # -- commands -----------------------------------------------------------------------------
+    def command_arm(self, q: np.ndarray, v: np.ndarray) -> None:
+        """Position motors at the data-sheet torque limits, with velocity feed-forward."""
+        pb.setJointMotorControlArray(
+            self.r.body,
+            self.r.arm,
+            pb.POSITION_CONTROL,
+            targetPositions=q.tolist(),
+            targetVelocities=v.tolist(),
+            forces=self.forces,
+            positionGains=self.kp,
+            velocityGains=self.kd,
+            physicsClientId=self.c,
+        )
+
+    def command_fingers_velocity(self, v: float, force: float) -> None:
+        """Both fingers (URDF ``<mimic>`` is ignored): velocity motor capped at ``force`` N."""
+        pb.setJointMotorControlArray(
+            self.r.body,
+            self.r.fingers,
+            pb.VELOCITY_CONTROL,
+            targetVelocities=[v, v],
+            forces=[force, force],
+            physicsClientId=self.c,
+        )
+
+    def command_fingers_position(self, q: float, force: float, speed: float) -> None:
+        """Both fingers to opening ``q`` m each, at most ``speed`` m/s (the 2F-85 range)."""
+        for j in self.r.fingers:
+            pb.setJointMotorControl2(
+                self.r.body,
+                j,
+                pb.POSITION_CONTROL,
+                targetPosition=q,
+                force=force,
+                maxVelocity=speed,
+                positionGain=0.2,
+                physicsClientId=self.c,
+            )
+
+    # -- stepping ------------------------------------------------------------------------------
+    def begin(self, phase: str) -> None:
+        self._close_phase()
+        self.phase = phase
+        self._phase_t0 = self.t
+        self._phase_w0 = time.perf_counter()
+        self._phase_n0 = self.world.steps
+
+    def _close_phase(self) -> None:
+        if hasattr(self, "_phase_t0"):
+            p = self.phase
+            self.phase_time[p] = self.phase_time.get(p, 0.0) + self.t - self._phase_t0
+            self.phase_wall[p] = self.phase_wall.get(p, 0.0) + time.perf_counter() - self._phase_w0
+            self.phase_steps[p] = self.phase_steps.get(p, 0) + self.world.steps - self._phase_n0
+
+    def finish(self) -> None:
+        self._close_phase()
+        del self._phase_t0
+
+    def step(self) -> tuple[np.ndarray, np.ndarray]:
+        """One physics step; returns the arm's measured q and qdot (7,)."""
+        self.world.step()
+        self.t += self.dt
+        states = pb.getJointStates(self.r.body, self.r.arm, physicsClientId=self.c)
+        q = np.array([s[0] for s in states])
+        v = np.array([s[1] for s in states])
+        tau = np.array([s[3] for s in states])
+        np.maximum(self.peak_torque, np.abs(tau), out=self.peak_torque)
+        np.maximum(self.peak_speed, np.abs(v), out=self.peak_speed)
+        np.minimum(self.q_min, q, out=self.q_min)
+        np.maximum(self.q_max, q, out=self.q_max)
+        self._k += 1
+        if self._k % self.sample_every == 0:
+            self.sample(q, tau)
+        return q, v
+
+    # -- measurements --------------------------------------------------------------------------
+    def tcp_yaw(self) -> tuple[float, np.ndarray, np.ndarray]:
+        pos, xyzw = self.r.tcp_pose()
+        R = np.array(pb.getMatrixFromQuaternion(xyzw.tolist())).reshape(3, 3)
+        return tcp_yaw_in_object(self.T_obj, R), pos, xyzw
+
+    def pad_forces(self) -> tuple[float, float]:
+        """Normal force [N] on the object from each pad (summed over the contact points)."""
+        out = []
+        for link in self.r.fingers:
+            pts = pb.getContactPoints(
+                bodyA=self.r.body,
+                bodyB=self.world.object_body,
+                linkIndexA=link,
+                physicsClientId=self.c,
+            )
+            out.append(float(sum(p[9] for p in pts)))
+        return out[0], out[1]
+
+    def start_grip(self) -> None:
+        psi, _, _ = self.tcp_yaw()
+        self.grip = GripState(psi, self.world.object_angle(), psi, psi)
+
+    def end_grip(self) -> float:
+        """Close the gripped phase's slip account; returns its peak |slip| [rad]."""
+        assert self.grip is not None
+        self._update_slip()
+        peak = self.grip.peak_abs_slip
+        self.slip_total += peak
+        self.grip = None
+        return peak
+
+    def _update_slip(self) -> float:
+        g = self.grip
+        if g is None:
+            return 0.0
+        raw, _, _ = self.tcp_yaw()
+        d = raw - g.last_psi
+        g.psi += math.atan2(math.sin(d), math.cos(d))
+        g.last_psi = raw
+        slip = (g.psi - g.psi0) - (self.world.object_angle() - g.theta0)
+        g.peak_abs_slip = max(g.peak_abs_slip, abs(slip))
+        return slip
+
+    def sample(self, q: np.ndarray, tau: np.ndarray) -> None:
+        w = self.world
+        rows = self._rows
+        slip = self._update_slip()
+        pos, xyzw = self.r.tcp_pose()
+        fingers = pb.getJointStates(self.r.body, self.r.fingers, physicsClientId=self.c)
+        angle = w.object_angle() - self.theta_start
+        self.max_abs_angle = max(self.max_abs_angle, abs(angle))
+        self.coupling_error = max(self.coupling_error, abs(w.thread_coupling_error()))
+        if w.end_stop_exceeded():
+            self.end_stop = True
+        near = math.inf
+        for body, name in self._obstacle_names.items():
+            pts = pb.getClosestPoints(self.r.body, body, CLEARANCE_RANGE_M, physicsClientId=self.c)
+            d = min((p[8] for p in pts), default=CLEARANCE_RANGE_M)
+            self.clearance[name] = min(self.clearance[name], d)
+            near = min(near, d)
+            for p in pb.getContactPoints(bodyA=body, physicsClientId=self.c):
+                other = w.names.get((p[2], p[4]), f"body {p[2]}")
+                self.contacts.add(f"{other} touched obstacle '{name}'")
+        grip = 0.0
+        if self.grip is not None or self.phase in ("close", "regrip"):
+            grip = 0.5 * sum(self.pad_forces())
+        rows["sim_time"].append(self.t)
+        rows["q"].append(q)
+        rows["fingers"].append((fingers[0][0], fingers[1][0]))
+        rows["tcp_pos"].append(pos)
+        rows["tcp_xyzw"].append(xyzw)
+        rows["object_angle"].append(angle)
+        rows["object_advance"].append(w.object_advance() - self.adv_start)
+        rows["slip"].append(slip)
+        rows["joint_torque"].append(tau)
+        rows["grip_force"].append(grip)
+        rows["clearance"].append(near)
+        rows["phase"].append(PHASES.index(self.phase))
+
+    def trace(self) -> Trace:
+        r = self._rows
+        n = len(r["sim_time"])
+
+        def arr(key: str, width: int | None) -> np.ndarray:
+            shape = (n,) if width is None else (n, width)
+            return np.asarray(r[key], dtype=float).reshape(shape)
+
+        return Trace(
+            sim_time=arr("sim_time", None),
+            q=arr("q", 7),
+            fingers=arr("fingers", 2),
+            tcp_pos=arr("tcp_pos", 3),
+            tcp_xyzw=arr("tcp_xyzw", 4),
+            object_angle=arr("object_angle", None),
+            object_advance=arr("object_advance", None),
+            slip=arr("slip", None),
+            joint_torque=arr("joint_torque", 7),
+            grip_force=arr("grip_force", None),
+            clearance=arr("clearance", None),
+            phase=np.asarray(r["phase"], dtype=np.int64).reshape(n),
+        )

@@ -1,0 +1,79 @@
+"""Joint-space motion under the data sheet's speed limits.
+
+POSITION_CONTROL ignores the URDF velocity limits (DESIGN.md section 6), so a path is retimed
+here before it is commanded: uniformly, so its shape (the planned, checked path) is kept, and so
+that no joint's speed exceeds a fraction of its data-sheet limit. The motors are capped at the
+data-sheet torques, so a path the drives cannot follow shows up as saturation, not as a
+superhuman robot.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class JointPath:
+    """A timed joint path: ``t (n,)`` s from 0, ``q (n,7)`` rad, linear between samples."""
+
+    t: np.ndarray
+    q: np.ndarray
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1])
+
+    def sample(self, time: float) -> tuple[np.ndarray, np.ndarray]:
+        """Position ``(7,)`` rad and velocity ``(7,)`` rad/s at ``time`` (held after the end)."""
+        t, q = self.t, self.q
+        if time >= t[-1]:
+            return q[-1].copy(), np.zeros(q.shape[1])
+        if time <= t[0]:
+            time = float(t[0])
+        i = int(np.searchsorted(t, time, side="right")) - 1
+        i = min(max(i, 0), t.size - 2)
+        dt = t[i + 1] - t[i]
+        s = (time - t[i]) / dt
+        v = (q[i + 1] - q[i]) / dt
+        return q[i] + s * (q[i + 1] - q[i]), v
+
+
+def peak_speed(t: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Per-joint peak of the finite-difference speed ``(7,)`` rad/s."""
+    dt = np.diff(t)
+    return np.max(np.abs(np.diff(q, axis=0)) / dt[:, None], axis=0)
+
+
+def retime(
+    t: np.ndarray,
+    q: np.ndarray,
+    max_speed: np.ndarray,
+    speed_fraction: float,
+    min_duration: float = 0.2,
+) -> JointPath:
+    """Scale time uniformly so the peak joint speed is ``speed_fraction`` of its limit.
+
+    The shape of the path and its relative speed profile (a DMP's smooth bell) are kept; the
+    path may get faster or slower than planned. ``t (n,)`` s, ``q (n,7)`` rad.
+    """
+    t = np.asarray(t, dtype=float) - float(t[0])
+    q = np.asarray(q, dtype=float)
+    if t.size < 2 or t[-1] <= 0:
+        raise ValueError("a joint path needs at least two samples over a positive duration")
+    ratio = float(np.max(peak_speed(t, q) / (speed_fraction * max_speed)))
+    scale = max(ratio, min_duration / float(t[-1]))
+    return JointPath(t * scale, q)
+
+
+def straight_path(q0: np.ndarray, q1: np.ndarray, duration: float, n: int = 50) -> JointPath:
+    """Smooth (minimum-jerk timed) joint interpolation from ``q0`` to ``q1``."""
+    s = np.linspace(0.0, 1.0, n)
+    blend = 10 * s**3 - 15 * s**4 + 6 * s**5
+    return JointPath(s * duration, q0[None, :] + blend[:, None] * (q1 - q0)[None, :])
+
+
+def min_jerk_duration(q0: np.ndarray, q1: np.ndarray, max_speed: np.ndarray, frac: float) -> float:
+    """Duration at which a minimum-jerk move peaks at ``frac`` of the speed limits (1.875 Δq/T)."""
+    return float(np.max(1.875 * np.abs(q1 - q0) / (frac * max_speed)))

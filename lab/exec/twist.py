@@ -1,0 +1,314 @@
+"""Twist planning: the learned angle profile about the object axis, split into gripped segments.
+
+Why a profile and not the raw curve: the object's axis is fixed by the thread, and a
+position-controlled arm has no compliance, so commanding the learned curve's small off-axis
+wobble (tremor the GMR did not remove) would push the pads against the thread's bearings. The
+skill's content is *how the angle evolves in time*; the executor keeps the TCP on the axis and
+follows that profile, and the off-axis deviation of the curve is reported (``TwistProfile``).
+
+A7 (±175°) limits how far one grip can turn. ``plan_twist`` picks the grasp yaw among the
+gripped part's symmetric equivalents (hex: 60°, faucet tab: 180°, round cap: any) so the turn
+fits, and when it cannot, splits the turn into segments with a regrasp between them (release,
+turn back by a multiple of the symmetry, re-grip). Every segment is checked by IK along the
+turn with warm starts and *unwrapped* joints: IK answers wrapped by 2π would hide that A7
+has to pass its limit.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as pb
+from scipy.spatial.transform import Rotation
+
+from lab.scenario import Scenario
+from lab.sim.ik import IKSolver
+
+JOINT_NAMES = tuple(f"A{i}" for i in range(1, 8))
+
+
+@dataclass(frozen=True)
+class TwistProfile:
+    """The learned twist reduced to what the executor follows.
+
+    ``t (m,)`` s from 0; ``angle (m,)`` rad, rotation of the TCP about the object's +z relative
+    to the first sample (unwrapped); ``off_axis_m`` and ``tilt_rad`` are the curve's largest
+    distance from the object axis and tilt of the tool axis from it (reported, not commanded).
+    """
+
+    t: np.ndarray
+    angle: np.ndarray
+    off_axis_m: float
+    tilt_rad: float
+
+    @property
+    def total(self) -> float:
+        return float(self.angle[-1] - self.angle[0])
+
+    def at(self, time: float) -> float:
+        return float(np.interp(time, self.t, self.angle))
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One gripped part of the turn: profile time ``[t0, t1]`` s, grip yaw ``psi0`` rad."""
+
+    t0: float
+    t1: float
+    angle0: float
+    angle1: float
+    psi0: float
+    turn_back_rad: float  # turned back while open after this segment; 0 for the last
+
+
+@dataclass(frozen=True)
+class TwistPlanResult:
+    """Segments of the turn, the regrasp count, and why it is infeasible (empty if fine)."""
+
+    feasible: bool
+    reasons: tuple[str, ...]
+    segments: tuple[Segment, ...]
+    symmetry_rad: float
+
+    @property
+    def regrasps(self) -> int:
+        return max(len(self.segments) - 1, 0)
+
+
+def tcp_yaw_in_object(T_base_object: np.ndarray, R_base_tcp: np.ndarray) -> float:
+    """Yaw ψ of the TCP about the object's +z: ``R_obj_tcp = Rz(ψ) · Rx(π)`` (grasp convention)."""
+    x = T_base_object[:3, :3].T @ R_base_tcp[:, 0]
+    return math.atan2(float(x[1]), float(x[0]))
+
+
+def profile_from_curve(scenario: Scenario, t: np.ndarray, T_curve: np.ndarray) -> TwistProfile:
+    """Angle profile of a TCP curve ``T_curve (m,4,4)`` (base frame) about the object axis."""
+    T_obj = scenario.T_base_object()
+    axis = T_obj[:3, 2]
+    psi = np.unwrap([tcp_yaw_in_object(T_obj, T[:3, :3]) for T in T_curve])
+    d = T_curve[:, :3, 3] - T_obj[:3, 3]
+    radial = d - np.outer(d @ axis, axis)
+    tilt = np.arccos(np.clip(-(T_curve[:, :3, 2] @ axis), -1.0, 1.0))
+    return TwistProfile(
+        t=np.asarray(t, dtype=float) - float(t[0]),
+        angle=psi - psi[0],
+        off_axis_m=float(np.max(np.linalg.norm(radial, axis=1))),
+        tilt_rad=float(np.max(tilt)),
+    )
+
+
+def symmetry_rad(scenario: Scenario) -> float:
+    """Rotation that maps the gripped part onto itself between the pads (0: round)."""
+    kind = scenario.object.kind
+    if kind == "bolt":
+        return math.pi / 3.0
+    if kind == "faucet":
+        return math.pi
+    return 0.0
+
+
+def T_tcp(scenario: Scenario, psi: float, advance: float) -> np.ndarray:
+    """TCP pose gripping the part at yaw ``psi`` after the object advanced ``advance`` m."""
+    T = np.eye(4)
+    T[:3, :3] = (
+        Rotation.from_euler("z", psi) * Rotation.from_quat([1.0, 0.0, 0.0, 0.0])
+    ).as_matrix()
+    T[2, 3] = scenario.grip_height_m + advance
+    return scenario.T_base_object() @ T
+
+
+@dataclass(frozen=True)
+class AxisKinematics:
+    """Joint solutions for the TCP on the object axis, tool along −axis, A7 carrying the yaw.
+
+    The TCP lies on A7's axis and the tool axis is A7's, so turning A7 by +α yaws the TCP about
+    the object's +z by exactly −α without moving it (checked in tests). A1..A6 therefore depend
+    only on the height ``h`` of the TCP along the axis; they are solved once on a grid (A7
+    pinned) and interpolated, which keeps the rest of the arm still while the wrist turns (no
+    null-space drift) and makes the A7 check exact. ``h (k,)`` m from the start-of-task grip
+    height, ``q16 (k,6)`` rad; at ``q7_ref`` the TCP yaw is ``psi_ref``.
+    """
+
+    h: np.ndarray
+    q16: np.ndarray
+    q7_ref: float
+    psi_ref: float
+    max_error_m: float
+
+    def q(self, h: float, psi: float) -> np.ndarray:
+        """Arm joints (7,) rad for the TCP at height ``h`` m and yaw ``psi`` rad (unwrapped)."""
+        out = np.empty(7)
+        for j in range(6):
+            out[j] = np.interp(h, self.h, self.q16[:, j])
+        out[6] = self.q7_ref - (psi - self.psi_ref)
+        return out
+
+    def q7(self, psi: float) -> float:
+        return self.q7_ref - (psi - self.psi_ref)
+
+
+def _pinned_ik(
+    ik: IKSolver, T: np.ndarray, seed: np.ndarray, iterations: int = 20
+) -> tuple[np.ndarray, float]:
+    """Newton IK on A1..A6 with A7 pinned at ``seed[6]`` (square 6x6 Jacobian, shadow robot)."""
+    r = ik.robot
+    q = np.asarray(seed, dtype=float).copy()
+    R_des = Rotation.from_matrix(T[:3, :3])
+    err = math.inf
+    for _ in range(iterations):
+        pos, orn = ik.fk(q)
+        e_p = T[:3, 3] - pos
+        e_o = (R_des * Rotation.from_quat(orn).inv()).as_rotvec()
+        err = float(np.linalg.norm(e_p))
+        if err < 1e-9 and np.linalg.norm(e_o) < 1e-8:
+            break
+        lin, ang = pb.calculateJacobian(
+            r.body,
+            r.tcp,
+            [0.0, 0.0, 0.0],
+            [*q.tolist(), 0.0, 0.0],
+            [0.0] * 9,
+            [0.0] * 9,
+            physicsClientId=ik.client,
+        )
+        J = np.vstack([np.asarray(lin)[:, :6], np.asarray(ang)[:, :6]])
+        dq = np.linalg.solve(J.T @ J + 1e-10 * np.eye(6), J.T @ np.concatenate([e_p, e_o]))
+        q[:6] += dq
+    pos, _ = ik.fk(q)
+    return q, float(np.linalg.norm(T[:3, 3] - pos))
+
+
+def axis_kinematics(
+    scenario: Scenario,
+    ik: IKSolver,
+    q_pre: np.ndarray,
+    h_low: float,
+    h_high: float,
+    step_m: float = 0.002,
+) -> AxisKinematics:
+    """Solve A1..A6 along the object axis from the pre-grasp solution ``q_pre`` (7,) rad down.
+
+    ``q_pre`` is the approach's last joint vector: the grid starts from it so the descent has
+    no jump. Heights ``[h_low, h_high]`` m relative to the grip height at the start of the task.
+    """
+    T_pre = scenario.T_base_pregrasp()
+    psi_ref = tcp_yaw_in_object(scenario.T_base_object(), T_pre[:3, :3])
+    h_pre = scenario.task.pregrasp_height_m
+    hs = np.arange(h_high, h_low - step_m, -step_m)
+    hs = np.unique(np.concatenate([hs, [h_pre, h_low, h_high]]))[::-1]
+    # Start exactly at the approach's end, then walk down (warm starts) and up.
+    q0, e0 = _pinned_ik(ik, T_tcp(scenario, psi_ref, h_pre), q_pre)
+    sols = {h_pre: q0}
+    worst = e0
+    for direction in (hs[hs < h_pre], hs[hs > h_pre][::-1]):
+        q = q0
+        for h in direction:
+            q, e = _pinned_ik(ik, T_tcp(scenario, psi_ref, float(h)), q)
+            sols[float(h)] = q
+            worst = max(worst, e)
+    h_sorted = np.array(sorted(sols))
+    q16 = np.array([sols[h][:6] for h in h_sorted])
+    return AxisKinematics(h_sorted, q16, float(q_pre[6]), psi_ref, worst)
+
+
+def _lead(scenario: Scenario) -> float:
+    if scenario.thread is None:
+        return 0.0
+    hand = 1.0 if scenario.thread.hand == "right" else -1.0
+    return hand * scenario.pitch_m / (2 * math.pi)
+
+
+def plan_twist(
+    scenario: Scenario,
+    ik: IKSolver,
+    profile: TwistProfile,
+    q_pre: np.ndarray,
+    object_angle: float = 0.0,
+    allow_regrasp: bool = True,
+) -> tuple[TwistPlanResult, AxisKinematics]:
+    """Grasp yaw, segments and regrasps so every joint stays inside its usable range.
+
+    ``q_pre`` (7,) rad is the approach's last joint vector (at the pre-grasp); ``object_angle``
+    rad the object's angle when it will be gripped. This is the plan-time A7 check of issue 6:
+    with ``allow_regrasp=False`` a turn beyond A7's range is rejected, the reason naming the
+    joint and the angle it would need; A1..A6 are checked along the axis (descent + advance).
+    """
+    margin = math.radians(scenario.checks.joint_margin_deg)
+    lo = ik.robot.lower + margin
+    hi = ik.robot.upper - margin
+    sym = symmetry_rad(scenario)
+    total = profile.total
+    lead = _lead(scenario)
+    adv_total = lead * total
+    kin = axis_kinematics(
+        scenario,
+        ik,
+        q_pre,
+        h_low=min(0.0, adv_total) - 0.002,
+        h_high=scenario.task.pregrasp_height_m + 0.002,
+    )
+    reasons: list[str] = []
+    for j in range(6):
+        a, b = float(kin.q16[:, j].min()), float(kin.q16[:, j].max())
+        if a < lo[j] or b > hi[j]:
+            reasons.append(
+                f"grasp/twist: {JOINT_NAMES[j]} spans [{math.degrees(a):.1f}, "
+                f"{math.degrees(b):.1f}] deg along the axis, outside its usable "
+                f"[{math.degrees(lo[j]):.1f}, {math.degrees(hi[j]):.1f}] deg"
+            )
+    if kin.max_error_m > scenario.checks.ik_tolerance_m:
+        reasons.append(f"grasp/twist: IK misses the axis by {kin.max_error_m * 1000:.2f} mm")
+
+    lo7, hi7 = float(lo[6]), float(hi[6])
+    capacity = hi7 - lo7
+    n = 1
+    if allow_regrasp and abs(total) > capacity:
+        n = math.ceil(abs(total) / capacity - 1e-9)
+    seg_turn = total / n
+    # A7 travels by -turn; choose the grip yaw among the part's symmetric equivalents so the
+    # first segment sits as centred in A7's range as possible.
+    base_psi = math.radians(scenario.task.grasp_yaw_deg) + object_angle
+    q7_base = kin.q7(base_psi)
+    if sym > 0:
+        k_span = math.ceil(2 * math.pi / sym)
+        shifts = [k * sym for k in range(-k_span, k_span + 1)]
+    else:
+        ideal_start = 0.5 * (lo7 + hi7) + 0.5 * seg_turn  # centre the travel -seg_turn
+        shifts = [q7_base - ideal_start]
+
+    def fit(shift: float) -> float:
+        start = q7_base - shift
+        a, b = sorted((start, start - seg_turn))
+        return min(a - lo7, hi7 - b)
+
+    shift = max(shifts, key=lambda s: (round(fit(s), 9), -abs(s)))
+    psi = base_psi + shift
+    bounds = [i * seg_turn for i in range(n + 1)]
+    times = [float(profile.t[0])]
+    for b in bounds[1:-1]:
+        idx = int(np.argmax(np.abs(profile.angle) >= abs(b) - 1e-12))
+        times.append(float(profile.t[idx]))
+    times.append(float(profile.t[-1]))
+    segments: list[Segment] = []
+    for i in range(n):
+        turn = bounds[i + 1] - bounds[i]
+        q7a, q7b = kin.q7(psi), kin.q7(psi + turn)
+        label = f"twist segment {i + 1}/{n}" if n > 1 else "one-shot twist"
+        for q7 in (q7a, q7b):
+            if q7 < lo7 or q7 > hi7:
+                lim = hi7 if q7 > hi7 else lo7
+                hint = "" if n > 1 else "; the turn needs a regrasp"
+                reasons.append(
+                    f"{label}: A7 would need {math.degrees(q7):.1f} deg, beyond its "
+                    f"{math.degrees(lim):.1f} deg usable limit (±"
+                    f"{math.degrees(ik.robot.upper[6]):.0f} deg - "
+                    f"{math.degrees(margin):.0f} deg margin){hint}"
+                )
+        back = 0.0
+        if i < n - 1:
+            back = turn if sym == 0 else sym * round(turn / sym)
+        segments.append(Segment(times[i], times[i + 1], bounds[i], bounds[i + 1], psi, back))
+        psi = psi + turn - back
+    return TwistPlanResult(not reasons, tuple(reasons), tuple(segments), sym), kin

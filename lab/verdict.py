@@ -1,0 +1,114 @@
+"""Verdict: each measured figure against the scenario's ``expect`` block, in plain words.
+
+The defaults every scenario must meet (issue 6): turned angle within ±3° of the target, axial
+advance within 0.1 mm of pitch × turns, slip ≤ 2°, executed end error ≤ 0.1 %, executed clearance
+≥ the margin, no obstacle contact, no joint over its position, speed or torque limit, the grip
+force reached, the faucet's end stop never passed. Every failed expectation is listed, not only
+the first, so a user sees all that went wrong in one run.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from lab.exec.figures import ExecutionFigures
+from lab.scenario import Scenario
+
+#: A force-limited drive at ≥ this fraction of its data-sheet torque counts as saturated: the
+#: motors are capped at the data sheet, so saturation is how "over the limit" shows in physics.
+TORQUE_SATURATION = 0.99
+#: The grip counts as reached at this fraction of the commanded pad force.
+GRIP_FORCE_FRACTION = 0.9
+JOINT_NAMES = tuple(f"A{i}" for i in range(1, 8))
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """``passed`` is True when ``failures`` is empty."""
+
+    passed: bool
+    failures: list[str] = field(default_factory=list)
+
+
+def judge(scenario: Scenario, figures: ExecutionFigures) -> Verdict:
+    """Compare the figures with ``scenario.expect``; every failure named with its numbers."""
+    ex = scenario.expect
+    f = figures
+    fails: list[str] = list(f.plan_failures)
+    if not f.executed:
+        fails.append("not executed: the plan was rejected")
+        return Verdict(False, fails)
+
+    err = f.turned_angle_deg - f.target_angle_deg
+    if not abs(err) <= ex.turned_angle_tol_deg:
+        fails.append(
+            f"turned {f.turned_angle_deg:.2f} deg, target {f.target_angle_deg:.2f} deg "
+            f"(off by {err:+.2f} deg > ±{ex.turned_angle_tol_deg} deg allowed)"
+        )
+    adv = f.axial_advance_mm - f.expected_advance_mm
+    if not abs(adv) <= ex.advance_tol_mm:
+        fails.append(
+            f"axial advance {f.axial_advance_mm:.3f} mm, expected {f.expected_advance_mm:.3f} mm "
+            f"(off by {adv:+.3f} mm > ±{ex.advance_tol_mm} mm allowed)"
+        )
+    if not f.slip_deg <= ex.slip_max_deg:
+        fails.append(f"slip {f.slip_deg:.2f} deg > {ex.slip_max_deg} deg allowed")
+    if not f.release_disturbance_deg <= ex.slip_max_deg:
+        fails.append(
+            f"release and retract turned the object by {f.release_disturbance_deg:.2f} deg "
+            f"> {ex.slip_max_deg} deg allowed"
+        )
+    if not f.executed_end_error_pct <= ex.end_error_max_pct:
+        fails.append(
+            f"executed approach end error {f.executed_end_error_pct:.3f} % "
+            f"> {ex.end_error_max_pct} % allowed"
+        )
+    margin = ex.min_clearance_m if ex.min_clearance_m is not None else None
+    if margin is None:
+        margin = scenario.checks.clearance_margin_m
+    if scenario.obstacles and not f.executed_min_clearance_m >= margin:
+        worst = min(f.clearance_by_obstacle_m, key=f.clearance_by_obstacle_m.__getitem__)
+        fails.append(
+            f"executed clearance {f.executed_min_clearance_m * 1000:.1f} mm to '{worst}' "
+            f"< {margin * 1000:.1f} mm margin"
+        )
+    if f.obstacle_contact:
+        fails.append("contact with obstacle(s): " + ", ".join(f.obstacle_contacts))
+    if f.end_stop_passed:
+        fails.append(f"end stop passed: the object reached {f.max_object_angle_deg:.1f} deg")
+    if ex.regrasps is not None and f.regrasps != ex.regrasps:
+        fails.append(f"{f.regrasps} regrasps, expected {ex.regrasps}")
+    need = GRIP_FORCE_FRACTION * f.grip_force_commanded_n
+    if not f.grip_force_reached_n >= need:
+        fails.append(
+            f"grip force reached {f.grip_force_reached_n:.1f} N of "
+            f"{f.grip_force_commanded_n:.1f} N commanded (< {GRIP_FORCE_FRACTION:.0%})"
+        )
+    if not f.thread_coupling_error_mm <= ex.advance_tol_mm:
+        fails.append(
+            f"thread coupling error {f.thread_coupling_error_mm:.3f} mm "
+            f"> {ex.advance_tol_mm} mm (the advance figure cannot be trusted)"
+        )
+    fails.extend(_joint_failures(f))
+    return Verdict(not fails, fails)
+
+
+def _joint_failures(f: ExecutionFigures) -> list[str]:
+    out: list[str] = []
+    for i, name in enumerate(JOINT_NAMES):
+        lo, hi = f.joint_lower_deg[i], f.joint_upper_deg[i]
+        if not (f.joint_min_deg[i] >= lo and f.joint_max_deg[i] <= hi):
+            out.append(
+                f"{name} reached [{f.joint_min_deg[i]:.1f}, {f.joint_max_deg[i]:.1f}] deg, "
+                f"outside its [{lo:.1f}, {hi:.1f}] deg range"
+            )
+        v, vmax = f.peak_joint_speed_deg_s[i], f.max_joint_speed_deg_s[i]
+        if not v <= vmax:
+            out.append(f"{name} speed {v:.1f} deg/s > {vmax:.1f} deg/s data-sheet limit")
+        tau, tmax = f.peak_joint_torque_nm[i], f.max_joint_torque_nm[i]
+        if not (math.isfinite(tau) and tau < TORQUE_SATURATION * tmax):
+            out.append(
+                f"{name} torque {tau:.1f} Nm at its {tmax:.1f} Nm data-sheet limit (saturated)"
+            )
+    return out
