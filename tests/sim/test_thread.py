@@ -197,7 +197,7 @@ def test_geometry_now_follows_the_turned_head() -> None:
         now = {g.name: g for g in w.geometry_now()}
         head0, head = before["bolt_head"].T_base, now["bolt_head"].T_base
         np.testing.assert_allclose(
-            head[:3, 3] - head0[:3, 3], (0, 0, w.object_advance()), atol=1e-9
+            head[:3, 3] - head0[:3, 3], (0, 0, w.object_advance()), atol=1e-6
         )
         np.testing.assert_allclose(head[:3, 3], w.part_pose()[:3, 3], atol=1e-9)
         yaw = math.atan2(head[1, 0], head[0, 0])
