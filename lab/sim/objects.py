@@ -362,7 +362,9 @@ def load_object(scenario: Scenario, client: int, tmpdir: Path) -> ObjectBodies:
         basePosition=pos,
         baseOrientation=orn,
         useFixedBase=True,
-        flags=pb.URDF_USE_INERTIA_FROM_FILE,
+        # Implicit cylinders: the default tessellated hull makes a "round" cap a polygon whose
+        # edges wedge the pads (inverted contact normals on release) - found by the executor.
+        flags=pb.URDF_USE_INERTIA_FROM_FILE | pb.URDF_USE_IMPLICIT_CYLINDER,
         physicsClientId=client,
     )
     joints: dict[str, int] = {}
