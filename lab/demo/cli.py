@@ -1,0 +1,51 @@
+"""``lab demos SCENARIO.yaml --out DIR``: write the scripted demonstrations of a scenario.
+
+Wired into ``lab/cli.py`` by the runner; kept here so the demo stage owns its command.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from lab.demo.demonstrator import DemonstrationError, demonstrate
+from lab.demo.files import DemoFileError, Fmt, save_demos
+from lab.scenario import ScenarioError, load_scenario
+
+
+def demo_rng(seed: int) -> np.random.Generator:
+    """The demonstrator's Generator: the first child of the run's Generator (contracts.md), so
+    ``lab demos`` writes the demonstrations ``lab run`` would make."""
+    return np.random.default_rng(seed).spawn(1)[0]
+
+
+def write_demos_command(
+    scenario_path: str | Path, out_dir: str | Path, fmt: Fmt = "csv", seed: int | None = None
+) -> int:
+    """Run the demonstrator for one scenario and save its files; returns the exit code.
+
+    0 on success; 2 on bad input (scenario file, an undemonstrable task, unwritable output),
+    with a one-line ``error: ...`` on stderr.
+    """
+    try:
+        sc = load_scenario(scenario_path, seed=seed)
+        t0 = time.perf_counter()
+        demos = demonstrate(sc, demo_rng(sc.seed))
+        paths = save_demos(demos, out_dir, sc, fmt=fmt)
+    except (ScenarioError, DemonstrationError, DemoFileError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"error: {out_dir}: cannot write demonstrations ({exc})", file=sys.stderr)
+        return 2
+    lengths = demos.lengths()
+    print(
+        f"{sc.name}: {len(lengths['approach'])} approach (samples {lengths['approach']}), "
+        f"{len(lengths['twist'])} twist (samples {min(lengths['twist'])}-"
+        f"{max(lengths['twist'])}) -> {len(paths)} files in {out_dir} "
+        f"({time.perf_counter() - t0:.2f} s)"
+    )
+    return 0
