@@ -1,0 +1,349 @@
+"""Check every candidate approach path: IK, joint limits and speeds, clearance, self-collision.
+
+Why a separate stage: the potential fields (paper Eq. 5) act on the TCP point only, while the
+real robot sweeps a whole arm, a gripper and (after the grasp) the held object through the
+scene. Each candidate (``none`` plus the five fields) is resampled to
+``scenario.checks.waypoints`` waypoints in time, turned into a joint path by warm-started IK
+(:mod:`lab.check.path_ik`), and then checked against the URDF's limits
+(:mod:`lab.check.limits`) and the FCL scene (:mod:`lab.check.clearance`), with the result in
+figures and plain-word reasons.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.spatial.transform import Rotation, Slerp
+
+from lab.check.clearance import (
+    SELF_MARGIN_M,
+    TOL_M,
+    ClearanceResult,
+    self_collision_pairs,
+    sweep_clearance,
+)
+from lab.check.collision_model import Body, Primitive, RobotCollisionModel
+from lab.check.limits import JointLimits, check_limits
+from lab.check.path_ik import solve_paths
+from lab.check.scene import build_scene
+
+__all__ = ["CandidateCheck", "check_candidates", "resample_candidate"]
+
+#: Orientation residual accepted as reached (rad); the position tolerance is the scenario's.
+IK_ORIENTATION_TOL_RAD = 1e-3
+
+
+@dataclass(frozen=True, eq=False)
+class CandidateCheck:
+    """The checks of one candidate approach path.
+
+    Attributes
+    ----------
+    method : candidate name (``none``, ``point_static``, ...).
+    t : (W,) s, resampled waypoint times; q : (W, 7) rad, the joint path.
+    ik_max_residual_m : largest TCP position miss of ``q`` along the path (m).
+    reachable : IK residuals within ``scenario.checks.ik_tolerance_m`` and 1 mrad everywhere.
+    within_limits : joint positions inside the limits minus ``scenario.checks.joint_margin_deg``.
+    within_speed_limits : joint speeds (from the candidate's timing) within the data sheet.
+    continuous : no IK jump between neighbouring waypoints.
+    collision_free : clearance to every scene body >= ``scenario.checks.clearance_margin_m``.
+    self_collision_free : no contact between non-adjacent links (or the held object).
+    min_clearance_m : smallest distance robot/held object to scene (m; negative = penetration
+        depth, a lower bound on it once in collision); ``None`` when the scene is empty.
+    min_clearance_link, min_clearance_obstacle, min_clearance_time_s : where it happens.
+    peak_speed_ratio : max ``|q̇| / q̇_max``; > 1 means too fast by that factor.
+    feasible : passes every check; reasons : why not, in plain words (empty when feasible).
+    error_m, max_error_m, end_error_pct : carried from the candidate (DESIGN.md section 4).
+    """
+
+    method: str
+    t: np.ndarray
+    q: np.ndarray
+    ik_max_residual_m: float
+    within_limits: bool
+    collision_free: bool
+    self_collision_free: bool
+    reachable: bool
+    min_clearance_m: float | None
+    min_clearance_link: str | None
+    min_clearance_obstacle: str | None
+    min_clearance_time_s: float | None
+    peak_speed_ratio: float
+    feasible: bool
+    reasons: list[str]
+    error_m: float
+    max_error_m: float
+    end_error_pct: float
+    within_speed_limits: bool = True
+    continuous: bool = True
+    ik_max_orientation_residual_rad: float = 0.0
+    ik_fallbacks: int = 0
+    peak_accel_rad_s2: float = 0.0
+    max_joint_step_deg: float = 0.0
+    clearance_samples: int = 0
+    distance_queries: int = 0
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-able figures (no arrays) for the report (DESIGN.md section 8)."""
+        return {
+            "method": self.method,
+            "error_m": self.error_m,
+            "max_error_m": self.max_error_m,
+            "end_error_pct": self.end_error_pct,
+            "min_clearance_m": self.min_clearance_m,
+            "min_clearance_link": self.min_clearance_link,
+            "min_clearance_obstacle": self.min_clearance_obstacle,
+            "min_clearance_time_s": self.min_clearance_time_s,
+            "within_limits": self.within_limits,
+            "within_speed_limits": self.within_speed_limits,
+            "peak_speed_ratio": self.peak_speed_ratio,
+            "collision_free": self.collision_free,
+            "self_collision_free": self.self_collision_free,
+            "reachable": self.reachable,
+            "continuous": self.continuous,
+            "ik_max_residual_m": self.ik_max_residual_m,
+            "feasible": self.feasible,
+            "reasons": list(self.reasons),
+        }
+
+
+def _orientations_for(
+    orientations_xyzw: np.ndarray | Mapping[str, np.ndarray], method: str, n: int
+) -> np.ndarray:
+    o = orientations_xyzw[method] if isinstance(orientations_xyzw, Mapping) else orientations_xyzw
+    o = np.asarray(o, dtype=float)
+    if o.ndim == 1:
+        o = o[None]
+    if o.ndim != 2 or o.shape[1] != 4 or len(o) == 0 or not np.all(np.isfinite(o)):
+        raise ValueError(f"orientations for {method!r} must be (4,) or (n, 4) xyzw, got {o.shape}")
+    norms = np.linalg.norm(o, axis=1)
+    if np.any(norms < 1e-9):
+        raise ValueError(f"orientations for {method!r} contain a zero quaternion")
+    return o / norms[:, None]
+
+
+def resample_candidate(
+    t: np.ndarray, Y: np.ndarray, quat_xyzw: np.ndarray, waypoints: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Waypoints uniform in time: t (n,) s, Y (n, 3) m, quaternions (n, 4) / (m, 4) / (1, 4)
+    -> t_w (W,) s, P (W, 3) m, R (W, 3, 3). Positions are interpolated linearly, orientations by
+    slerp (quaternions not matching ``t`` in length are spread uniformly over the same span)."""
+    t = np.asarray(t, dtype=float)
+    Y = np.asarray(Y, dtype=float)
+    if t.ndim != 1 or Y.shape != (len(t), 3) or len(t) < 2:
+        raise ValueError(
+            f"candidate needs t (n,) and Y (n, 3) with n >= 2; got {t.shape}, {Y.shape}"
+        )
+    if not np.all(np.diff(t) > 0):
+        raise ValueError("candidate times must increase strictly")
+    tw = np.linspace(t[0], t[-1], waypoints)
+    P = np.column_stack([np.interp(tw, t, Y[:, i]) for i in range(3)])
+    if len(quat_xyzw) == 1:
+        R = np.broadcast_to(Rotation.from_quat(quat_xyzw[0]).as_matrix(), (waypoints, 3, 3))
+    else:
+        tq = t if len(quat_xyzw) == len(t) else np.linspace(t[0], t[-1], len(quat_xyzw))
+        R = Slerp(tq, Rotation.from_quat(quat_xyzw))(tw).as_matrix()
+    return tw, P, np.ascontiguousarray(R)
+
+
+def _held_body(item: Any) -> Body:
+    if isinstance(item, Body):
+        return item
+
+    def get(key: str) -> Any:
+        return item.get(key) if isinstance(item, Mapping) else getattr(item, key, None)
+
+    T = next((get(k) for k in ("T_tcp_object", "T_tcp", "T_tcp_body") if get(k) is not None), None)
+    if get("shape") is None or get("size") is None or T is None:
+        raise ValueError("held_object needs shape, size and T_tcp_object (4x4, TCP frame)")
+    size = get("size")
+    size = (float(size),) if np.isscalar(size) else tuple(float(s) for s in size)
+    return Body(
+        name=str(get("name") or "held_object"),
+        primitive=Primitive(str(get("shape")), size),
+        T_parent_body=np.asarray(T, dtype=float),
+    )
+
+
+@functools.lru_cache(maxsize=8)
+def _robot(finger_position_m: float | None) -> tuple[RobotCollisionModel, list[tuple[int, int]]]:
+    model = RobotCollisionModel(finger_position_m=finger_position_m)
+    return model, self_collision_pairs(model, SELF_MARGIN_M)[0]
+
+
+def _clearance_reasons(cr: ClearanceResult, margin: float, kinds: Mapping[str, str]) -> list[str]:
+    out: list[str] = []
+    mm = margin * 1000.0
+    by_obstacle: dict[str, list] = {}
+    for p in cr.pairs:
+        if p.distance_m < margin:
+            by_obstacle.setdefault(p.b, []).append(p)
+    for name, ps in by_obstacle.items():
+        w = ps[0]
+        what = f"obstacle '{name}'" if kinds.get(name) == "obstacle" else f"'{name}'"
+        if w.distance_m < 0:
+            text = (
+                f"{w.a} penetrates {what} by ≥ {-w.distance_m * 1000:.1f} mm at t = {w.t_s:.2f} s"
+            )
+        else:
+            text = (
+                f"{w.a} {w.distance_m * 1000:.1f} mm from {what} (< {mm:g} mm margin) "
+                f"at t = {w.t_s:.2f} s"
+            )
+        if len(ps) > 1:
+            text += f" (also closer than {mm:g} mm: {', '.join(p.a for p in ps[1:])})"
+        out.append(text)
+    for p in cr.self_pairs[:3]:
+        out.append(f"self-collision: {p.a} touches {p.b} at t = {p.t_s:.2f} s")
+    return out
+
+
+def check_candidates(
+    scenario: Any,
+    candidates: Mapping[str, Any],
+    orientations_xyzw: np.ndarray | Mapping[str, np.ndarray],
+    ik: Any,
+    *,
+    static_bodies: Iterable[Any] = (),
+    held_object: Any = None,
+    q_start: np.ndarray | None = None,
+    finger_position_m: float | None = None,
+) -> dict[str, CandidateCheck]:
+    """Check each candidate TCP path of a scenario; never raises for an infeasible path.
+
+    Parameters
+    ----------
+    scenario : :class:`lab.scenario.Scenario` (obstacles and ``checks`` margins).
+    candidates : method -> candidate with ``t (n,) s`` and ``Y (n, 3) m`` (TCP, base frame)
+        and ``error_m``, ``max_error_m``, ``end_error_pct`` (duck-typed
+        :class:`lab.learn.approach.Candidate`).
+    orientations_xyzw : TCP orientation along the paths, (4,) or (n, 4), or a dict per method.
+    ik : :class:`lab.sim.ik.IKSolver` (seeds the first waypoint without ``q_start``, and is the
+        fallback where the local solver misses).
+    static_bodies : extra scene bodies, each with ``name, shape, size, T_base``.
+    held_object : a body carried at the TCP (``name, shape, size, T_tcp_object``) or ``None``.
+    q_start : (7,) rad, the arm's configuration at the start of the approach (warm start).
+    finger_position_m : per-finger opening; ``None`` = fully open.
+    """
+    checks = scenario.checks
+    W = int(checks.waypoints)
+    margin = float(checks.clearance_margin_m)
+    base_model, pairs = _robot(finger_position_m)
+    if held_object is not None:
+        model = RobotCollisionModel(
+            finger_position_m=finger_position_m, held_object=_held_body(held_object)
+        )
+        pairs = self_collision_pairs(model, SELF_MARGIN_M)[0]
+    else:
+        model = base_model
+    scene = build_scene(scenario, static_bodies)
+    kinds = dict(zip(scene.names, scene.kinds, strict=True))
+    limits = JointLimits.from_urdf()
+    methods = list(candidates)
+    if not methods:
+        return {}
+    tw, P, R = [], [], []
+    for mth in methods:
+        c = candidates[mth]
+        quats = _orientations_for(orientations_xyzw, mth, len(np.asarray(c.t)))
+        a, b, r = resample_candidate(np.asarray(c.t), np.asarray(c.Y), quats, W)
+        tw.append(a)
+        P.append(b)
+        R.append(r)
+    P_arr, R_arr = np.stack(P), np.stack(R)
+    q0 = _start_configurations(ik, P_arr[:, 0], R_arr[:, 0], q_start, checks.ik_tolerance_m)
+    sol = solve_paths(
+        model, P_arr, R_arr, q0, ik=ik, tol_m=checks.ik_tolerance_m, tol_rad=IK_ORIENTATION_TOL_RAD
+    )
+    margin_rad = math.radians(checks.joint_margin_deg)
+    out: dict[str, CandidateCheck] = {}
+    for k, mth in enumerate(methods):
+        c = candidates[mth]
+        q = sol.q[k]
+        t = tw[k]
+        reasons: list[str] = []
+        pos_res, ori_res = sol.position_residual_m[k], sol.orientation_residual_rad[k]
+        miss = (pos_res > checks.ik_tolerance_m) | (ori_res > IK_ORIENTATION_TOL_RAD)
+        reachable = not bool(np.any(miss))
+        if not reachable:
+            i = int(np.argmax(np.where(miss, pos_res + 0.1 * ori_res, -np.inf)))
+            reasons.append(
+                f"out of reach: IK misses the TCP pose by {pos_res[i] * 1000:.2f} mm / "
+                f"{math.degrees(ori_res[i]):.2f}° at t = {t[i]:.2f} s (tolerance "
+                f"{checks.ik_tolerance_m * 1000:g} mm, {math.degrees(IK_ORIENTATION_TOL_RAD):.2f}°;"
+                f" {int(np.count_nonzero(miss))} of {W} waypoints)"
+            )
+        lim = check_limits(t, q, limits, margin_rad)
+        reasons.extend(lim.reasons)
+        cr = sweep_clearance(
+            model, scene, t, q, margin, self_pairs=pairs, self_margin_m=SELF_MARGIN_M, tol_m=TOL_M
+        )
+        collision_free = cr.min_clearance_m is None or cr.min_clearance_m >= margin
+        self_free = not cr.self_pairs
+        reasons.extend(_clearance_reasons(cr, margin, kinds))
+        geometric = (
+            reachable and lim.within_limits and lim.continuous and collision_free and self_free
+        )
+        feasible = geometric and lim.within_speed_limits and lim.within_accel_limits
+        if geometric and not lim.within_speed_limits:
+            reasons.append(
+                f"geometrically feasible but too fast: slow the approach by "
+                f"{lim.peak_speed_ratio:.2f}x to stay within the joint speeds"
+            )
+        out[mth] = CandidateCheck(
+            method=mth,
+            t=t,
+            q=q,
+            ik_max_residual_m=float(pos_res.max()),
+            within_limits=lim.within_limits,
+            collision_free=collision_free,
+            self_collision_free=self_free,
+            reachable=reachable,
+            min_clearance_m=cr.min_clearance_m,
+            min_clearance_link=cr.min_body,
+            min_clearance_obstacle=cr.min_obstacle,
+            min_clearance_time_s=cr.min_time_s,
+            peak_speed_ratio=lim.peak_speed_ratio,
+            feasible=feasible,
+            reasons=reasons,
+            error_m=float(c.error_m),
+            max_error_m=float(c.max_error_m),
+            end_error_pct=float(c.end_error_pct),
+            within_speed_limits=lim.within_speed_limits,
+            continuous=lim.continuous,
+            ik_max_orientation_residual_rad=float(ori_res.max()),
+            ik_fallbacks=int(sol.fallbacks[k]),
+            peak_accel_rad_s2=lim.peak_accel_rad_s2,
+            max_joint_step_deg=math.degrees(lim.max_step_rad),
+            clearance_samples=cr.samples,
+            distance_queries=cr.queries,
+        )
+    return out
+
+
+def _start_configurations(
+    ik: Any, P0: np.ndarray, R0: np.ndarray, q_start: np.ndarray | None, tol_m: float
+) -> np.ndarray:
+    """Warm starts (K, 7) of the first waypoints: ``q_start``, else one PyBullet IK solve per
+    distinct start pose (the candidates of one plan share their start)."""
+    K = len(P0)
+    if q_start is not None:
+        q = np.asarray(q_start, dtype=float)
+        if q.shape != (7,) or not np.all(np.isfinite(q)):
+            raise ValueError(f"q_start must be (7,) finite joint angles in rad, got {q.shape}")
+        return np.tile(q, (K, 1))
+    out = np.empty((K, 7))
+    cache: dict[bytes, np.ndarray] = {}
+    for k in range(K):
+        key = np.round(np.concatenate([P0[k], R0[k].ravel()]), 9).tobytes()
+        if key not in cache:
+            quat = Rotation.from_matrix(R0[k]).as_quat()
+            cache[key] = np.asarray(ik.solve(P0[k], quat, tol_m=tol_m).q, dtype=float)
+        out[k] = cache[key]
+    return out

@@ -1,0 +1,149 @@
+"""Joint position, speed and acceleration limits of a timed joint path, in plain words.
+
+Why here and not in the simulator: PyBullet neither enforces URDF velocity limits under
+POSITION_CONTROL nor treats joint limits as hard stops (DESIGN.md section 6), so a plan must be
+proven inside them before it is executed. The limits are read from the URDF (the data sheet's
+±170/120/170/120/170/120/175° and 98/98/100/130/140/180/180 °/s); the data sheet gives no
+acceleration limits, so accelerations are measured and only checked when a limit is supplied.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from lab.check.collision_model import ARM_JOINTS, parse_urdf
+from lab.paths import ROBOT_URDF
+
+__all__ = ["JointLimits", "LimitReport", "check_limits", "joint_rates"]
+
+#: Largest joint change between neighbouring waypoints (rad) before the path counts as a jump
+#: (an IK branch change): 200 waypoints of a smooth approach move a joint well under 1° each.
+JUMP_RAD = math.radians(10.0)
+
+
+@dataclass(frozen=True, eq=False)
+class JointLimits:
+    """Limits of the 7 arm joints: positions (rad), speeds (rad/s), accelerations (rad/s²).
+
+    ``max_accel`` is ``None`` when there is no data-sheet value (then accelerations are only
+    reported, not checked).
+    """
+
+    names: tuple[str, ...]
+    lower: np.ndarray
+    upper: np.ndarray
+    max_speed: np.ndarray
+    max_accel: np.ndarray | None = None
+
+    @classmethod
+    def from_urdf(cls, path: str | Path = ROBOT_URDF) -> JointLimits:
+        """Read the arm joints' ``<limit>`` tags (lower, upper, velocity)."""
+        _, joints = parse_urdf(path)
+        by = {j.name: j for j in joints}
+        arm = [by[n] for n in ARM_JOINTS]
+        return cls(
+            names=tuple(f"A{i + 1}" for i in range(len(arm))),
+            lower=np.array([j.lower for j in arm]),
+            upper=np.array([j.upper for j in arm]),
+            max_speed=np.array([j.velocity for j in arm]),
+        )
+
+
+@dataclass(frozen=True)
+class LimitReport:
+    """What the limit checks found on one timed joint path.
+
+    ``peak_speed_ratio`` is max over joints and time of ``|q̇| / q̇_max`` (> 1 is too fast;
+    slowing the path in time by that factor makes it fit). Reasons name joint, value, limit
+    and time, the worst instance per joint and kind.
+    """
+
+    within_limits: bool
+    within_speed_limits: bool
+    within_accel_limits: bool
+    continuous: bool
+    peak_speed_ratio: float
+    peak_accel_rad_s2: float
+    max_step_rad: float
+    reasons: list[str]
+
+
+def joint_rates(t: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Joint speeds and accelerations by finite differences: t (n,) s, q (n, 7) rad ->
+    (n, 7) rad/s, (n, 7) rad/s² (second-order accurate, non-uniform spacing allowed)."""
+    qd = np.gradient(q, t, axis=0, edge_order=2)
+    qdd = np.gradient(qd, t, axis=0, edge_order=2)
+    return qd, qdd
+
+
+def check_limits(
+    t: np.ndarray,
+    q: np.ndarray,
+    limits: JointLimits,
+    margin_rad: float,
+    jump_rad: float = JUMP_RAD,
+) -> LimitReport:
+    """Check a timed joint path: t (n,) s, q (n, 7) rad, position margin inside each limit."""
+    t = np.asarray(t, dtype=float)
+    q = np.asarray(q, dtype=float)
+    reasons: list[str] = []
+    lo = limits.lower + margin_rad
+    hi = limits.upper - margin_rad
+    within = True
+    m_deg = math.degrees(margin_rad)
+    for j, name in enumerate(limits.names):
+        over = q[:, j] - hi[j]
+        under = lo[j] - q[:, j]
+        excess = np.maximum(over, under)
+        k = int(np.argmax(excess))
+        if excess[k] > 0:
+            within = False
+            side = limits.upper[j] if over[k] >= under[k] else limits.lower[j]
+            sign = "−" if side > 0 else "+"
+            reasons.append(
+                f"{name} at {math.degrees(q[k, j]):.1f}° exceeds {math.degrees(side):.0f}° "
+                f"{sign} {m_deg:g}° margin at t = {t[k]:.2f} s"
+            )
+    steps = np.abs(np.diff(q, axis=0)) if len(q) > 1 else np.zeros((0, q.shape[1]))
+    max_step = float(steps.max(initial=0.0))
+    continuous = max_step <= jump_rad
+    if not continuous:
+        k, j = np.unravel_index(int(np.argmax(steps)), steps.shape)
+        reasons.append(
+            f"IK jumps by {math.degrees(steps[k, j]):.1f}° in {limits.names[j]} between "
+            f"t = {t[k]:.2f} s and {t[k + 1]:.2f} s (> {math.degrees(jump_rad):g}°: a branch "
+            f"change)"
+        )
+    if len(t) >= 3:
+        qd, qdd = joint_rates(t, q)
+    else:
+        qd = qdd = np.zeros_like(q)
+    ratio = np.abs(qd) / limits.max_speed
+    peak = float(ratio.max(initial=0.0))
+    fast = peak > 1.0
+    for j, name in enumerate(limits.names):
+        k = int(np.argmax(ratio[:, j]))
+        if ratio[k, j] > 1.0:
+            slow = ratio[:, j] > 1.0
+            reasons.append(
+                f"{name} at {math.degrees(abs(qd[k, j])):.1f}°/s exceeds "
+                f"{math.degrees(limits.max_speed[j]):.0f}°/s at t = {t[k]:.2f} s "
+                f"(too fast for {np.count_nonzero(slow)} of {len(t)} waypoints)"
+            )
+    peak_acc = float(np.abs(qdd).max(initial=0.0))
+    acc_ok = True
+    if limits.max_accel is not None:
+        aratio = np.abs(qdd) / limits.max_accel
+        for j, name in enumerate(limits.names):
+            k = int(np.argmax(aratio[:, j]))
+            if aratio[k, j] > 1.0:
+                acc_ok = False
+                reasons.append(
+                    f"{name} accelerates at {math.degrees(abs(qdd[k, j])):.0f}°/s² "
+                    f"(> {math.degrees(limits.max_accel[j]):.0f}°/s²) at t = {t[k]:.2f} s"
+                )
+    return LimitReport(within, not fast, acc_ok, continuous, peak, peak_acc, max_step, reasons)

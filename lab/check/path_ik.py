@@ -1,0 +1,183 @@
+"""Joint paths for TCP paths: warm-started damped least squares on the numpy kinematics.
+
+Why not call :class:`lab.sim.ik.IKSolver` at every waypoint: its refine loop costs ~1-2 ms a
+waypoint (DESIGN.md section 6), ~2 s for six candidates at 200 waypoints. Here the paths of all
+candidates advance in lockstep: a predictor pass takes one Newton step per waypoint from the
+previous waypoint's answer (so neighbours stay on one branch; a minimum-norm step does not wander
+in the null space), then all waypoints are polished together in one batch. The PyBullet IK is
+kept as the fallback for a waypoint the local solver cannot reach (and seeds the first waypoint
+when no start configuration is given), so a branch change shows up as a jump the checker names.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from lab.check.collision_model import RobotCollisionModel
+
+__all__ = ["PathIK", "orientation_log", "solve_paths"]
+
+#: Damping of the least-squares step (rad-equivalent); negligible away from singularities.
+DAMPING = 1e-3
+#: Largest joint step of one Newton iteration (rad); keeps far starts stable.
+MAX_STEP_RAD = 0.5
+#: Newton iterations for the first waypoint (it may start far from a given q_start).
+FIRST_ITERATIONS = 30
+#: Batch polishing iterations after the predictor pass.
+POLISH_ITERATIONS = 8
+#: Converged when both residuals are below these (far below every tolerance in use).
+CONVERGED_M = 1e-10
+CONVERGED_RAD = 1e-9
+
+
+class IKLike(Protocol):
+    """What is used of :class:`lab.sim.ik.IKSolver` (duck-typed for tests)."""
+
+    def solve(
+        self,
+        position: np.ndarray,
+        orientation_xyzw: np.ndarray,
+        seed: np.ndarray | None = None,
+        tol_m: float = 1e-4,
+    ) -> object: ...
+
+
+@dataclass(frozen=True)
+class PathIK:
+    """Joint paths and residuals of K candidate paths at W waypoints.
+
+    Attributes
+    ----------
+    q : (K, W, 7) rad.
+    position_residual_m : (K, W) TCP position error of ``q`` (numpy FK), m.
+    orientation_residual_rad : (K, W) TCP orientation error, rad.
+    fallbacks : (K,) waypoints whose answer came from the PyBullet IK fallback.
+    """
+
+    q: np.ndarray
+    position_residual_m: np.ndarray
+    orientation_residual_rad: np.ndarray
+    fallbacks: np.ndarray
+
+
+def orientation_log(R_err: np.ndarray) -> np.ndarray:
+    """Rotation vector of rotation matrices: (..., 3, 3) -> (..., 3) rad (axis times angle)."""
+    v = 0.5 * np.stack(
+        [
+            R_err[..., 2, 1] - R_err[..., 1, 2],
+            R_err[..., 0, 2] - R_err[..., 2, 0],
+            R_err[..., 1, 0] - R_err[..., 0, 1],
+        ],
+        axis=-1,
+    )
+    s = np.linalg.norm(v, axis=-1)
+    c = 0.5 * (R_err[..., 0, 0] + R_err[..., 1, 1] + R_err[..., 2, 2] - 1.0)
+    theta = np.arctan2(s, c)
+    scale = np.where(s > 1e-12, theta / np.maximum(s, 1e-300), 1.0)
+    out = v * scale[..., None]
+    near_pi = (s <= 1e-6) & (c < 0)
+    if np.any(near_pi):  # rare: a half-turn error; let scipy resolve the axis.
+        out[near_pi] = Rotation.from_matrix(R_err[near_pi]).as_rotvec()
+    return out
+
+
+def _errors(
+    model: RobotCollisionModel, q: np.ndarray, p: np.ndarray, R: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    T, J = model.tcp_jacobian(q)
+    e = np.empty((q.shape[0], 6))
+    e[:, :3] = p - T[:, :3, 3]
+    e[:, 3:] = orientation_log(R @ np.swapaxes(T[:, :3, :3], -1, -2))
+    return e, J
+
+
+def _step(J: np.ndarray, e: np.ndarray) -> np.ndarray:
+    A = J @ np.swapaxes(J, -1, -2) + (DAMPING**2) * np.eye(6)
+    dq = (np.swapaxes(J, -1, -2) @ np.linalg.solve(A, e[..., None]))[..., 0]
+    big = np.abs(dq).max(axis=-1, keepdims=True)
+    return dq * np.minimum(1.0, MAX_STEP_RAD / np.maximum(big, 1e-300))
+
+
+def _newton(
+    model: RobotCollisionModel, q: np.ndarray, p: np.ndarray, R: np.ndarray, iterations: int
+) -> np.ndarray:
+    q = q.copy()
+    for _ in range(iterations):
+        e, J = _errors(model, q, p, R)
+        if (
+            np.abs(e[:, :3]).max(initial=0.0) < CONVERGED_M
+            and np.abs(e[:, 3:]).max(initial=0.0) < CONVERGED_RAD
+        ):
+            break
+        q += _step(J, e)
+    return q
+
+
+def solve_paths(
+    model: RobotCollisionModel,
+    positions: np.ndarray,
+    rotations: np.ndarray,
+    q0: np.ndarray,
+    *,
+    ik: IKLike | None = None,
+    tol_m: float = 1e-4,
+    tol_rad: float = 1e-3,
+    max_fallbacks: int = 5,
+) -> PathIK:
+    """IK along K TCP paths at once, warm-started waypoint to waypoint.
+
+    Parameters
+    ----------
+    model : robot kinematics.
+    positions : (K, W, 3) TCP positions, m, base frame.
+    rotations : (K, W, 3, 3) TCP orientations ``R_base_tcp``.
+    q0 : (K, 7) rad, the warm start of each path's first waypoint.
+    ik : PyBullet IK service used as fallback where the local solver misses ``tol_m`` /
+        ``tol_rad`` (at most ``max_fallbacks`` waypoints a path, each seeded with the previous
+        waypoint's answer); ``None`` disables the fallback.
+    """
+    P = np.asarray(positions, dtype=float)
+    Rt = np.asarray(rotations, dtype=float)
+    K, W = P.shape[:2]
+    Q = np.empty((K, W, 7))
+    q = _newton(
+        model, np.asarray(q0, dtype=float).reshape(K, 7), P[:, 0], Rt[:, 0], FIRST_ITERATIONS
+    )
+    Q[:, 0] = q
+    for i in range(1, W):  # predictor: one Newton step from the previous waypoint's answer
+        e, J = _errors(model, q, P[:, i], Rt[:, i])
+        q = q + _step(J, e)
+        Q[:, i] = q
+    flat = _newton(
+        model, Q.reshape(K * W, 7), P.reshape(-1, 3), Rt.reshape(-1, 3, 3), POLISH_ITERATIONS
+    )
+    Q = flat.reshape(K, W, 7)
+    e, _ = _errors(model, flat, P.reshape(-1, 3), Rt.reshape(-1, 3, 3))
+    pos = np.linalg.norm(e[:, :3], axis=1).reshape(K, W)
+    ori = np.linalg.norm(e[:, 3:], axis=1).reshape(K, W)
+    fallbacks = np.zeros(K, dtype=int)
+    if ik is not None:
+        for k in range(K):
+            for i in np.flatnonzero((pos[k] > tol_m) | (ori[k] > tol_rad)):
+                if fallbacks[k] >= max_fallbacks:
+                    break
+                fallbacks[k] += 1
+                seed = Q[k, i - 1] if i > 0 else Q[k, i]
+                quat = Rotation.from_matrix(Rt[k, i]).as_quat()
+                res = ik.solve(P[k, i], quat, seed=seed, tol_m=tol_m)
+                qi = _newton(
+                    model,
+                    np.asarray(res.q, dtype=float)[None],
+                    P[k, i][None],
+                    Rt[k, i][None],
+                    POLISH_ITERATIONS,
+                )
+                ei, _ = _errors(model, qi, P[k, i][None], Rt[k, i][None])
+                pi, oi = float(np.linalg.norm(ei[0, :3])), float(np.linalg.norm(ei[0, 3:]))
+                if pi + 0.1 * oi < pos[k, i] + 0.1 * ori[k, i]:
+                    Q[k, i], pos[k, i], ori[k, i] = qi[0], pi, oi
+    return PathIK(Q, pos, ori, fallbacks)
