@@ -238,7 +238,11 @@ def verdict_markdown(report: Mapping[str, Any]) -> str:
     ]
     if report["failures"]:
         lines += ["## Failures", ""] + [f"- {f}" for f in report["failures"]] + [""]
-    skipped = [f"- {k}: {v.get('reason')}" for k, v in report["stages"].items() if not v["ran"]]
+    skipped = [
+        f"- {k}: {v.get('reason')}"
+        for k, v in report["stages"].items()
+        if not v["ran"] and k != "record"  # the recording is where this text is shown
+    ]
     if skipped:
         lines += ["## Stages that did not run", "", *skipped, ""]
     if a["candidates"]:

@@ -1,0 +1,155 @@
+"""Per-scenario regression tests: each scenario file, run end to end, meets its ``expect`` block.
+
+The figures are checked here again from the report, independently of ``lab.verdict`` (two paths,
+one answer). The runs happen once per session (see ``conftest.py``). A scenario test is skipped
+only while a stage's module does not exist in the package at all; once every stage has landed a
+missing figure is a failure.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+
+import pytest
+from rerun.chunk import RrdReader
+
+from lab import record as rec
+from lab import report as rep
+from lab.paths import SCENARIO_DIR
+from lab.scenario import load_scenario
+
+SCENARIO_FILES = sorted(SCENARIO_DIR.glob("*.yaml"))
+
+STAGE_MODULES = (
+    "lab.demo.demonstrator",
+    "lab.learn",
+    "lab.check",
+    "lab.sim.world",
+    "lab.execute",
+    "lab.verdict",
+)
+IDS = [f.stem for f in SCENARIO_FILES]
+
+
+def _require_all_stages() -> None:
+    missing = [m for m in STAGE_MODULES if importlib.util.find_spec(m) is None]
+    if missing:
+        pytest.skip(f"stage module(s) not in the package yet: {', '.join(missing)}")
+
+
+@pytest.fixture(params=SCENARIO_FILES, ids=IDS)
+def case(request, scenario_runs):
+    sc = load_scenario(request.param)
+    return sc, scenario_runs.report(sc.name)
+
+
+def test_report_file_is_complete(case) -> None:
+    sc, r = case
+    assert r["schema"] == rep.SCHEMA
+    assert r["scenario"] == sc.name and r["seed"] == sc.seed
+    assert set(r["timings_s"]) == set(rep.TIMING_KEYS)
+    assert r["provenance"]["scenario_resolved"]["name"] == sc.name
+    skeleton = rep.skeleton(sc)
+    for section in ("demonstrations", "approach", "twist"):
+        assert set(skeleton[section]) <= set(r[section]), section
+
+
+def test_every_stage_ran(case) -> None:
+    _require_all_stages()
+    _, r = case
+    not_run = {k: v.get("reason") for k, v in r["stages"].items() if not v["ran"]}
+    assert not not_run
+
+
+def test_verdict_matches_expectation(case) -> None:
+    _require_all_stages()
+    sc, r = case
+    assert r["passed"] is sc.expect.passed, r["failures"]
+
+
+def test_key_figures_meet_the_expect_block(case) -> None:
+    _require_all_stages()
+    sc, r = case
+    ex, a, tw = sc.expect, r["approach"], r["twist"]
+    if not ex.passed:
+        pytest.skip("this scenario is expected to fail; its figures are not bounded")
+    assert abs(tw["turned_angle_deg"] - sc.task.turn_deg) <= ex.turned_angle_tol_deg
+    assert abs(tw["axial_advance_mm"] - sc.expected_advance_m * 1e3) <= ex.advance_tol_mm
+    assert tw["slip_deg"] <= ex.slip_max_deg
+    assert a["executed_end_error_pct"] <= ex.end_error_max_pct
+    if sc.obstacles:
+        margin = sc.checks.clearance_margin_m if ex.min_clearance_m is None else ex.min_clearance_m
+        assert a["executed_min_clearance_m"] >= margin
+    if ex.selected_method is not None:
+        assert a["selected"] == ex.selected_method
+    if ex.regrasps is not None:
+        assert tw["regrasps"] == ex.regrasps
+    selected = [c for c in a["candidates"] if c["selected"]]
+    assert len(selected) == 1 and selected[0]["feasible"] and selected[0]["method"] == a["selected"]
+    if ex.plain_dmp_collides:
+        (plain,) = [c for c in a["candidates"] if c["method"] == "none"]
+        assert plain["collision_free"] is False and plain["feasible"] is False
+
+
+def test_candidates_are_the_six_methods(case) -> None:
+    _require_all_stages()
+    _, r = case
+    assert [c["method"] for c in r["approach"]["candidates"]] == list(rep.METHODS)
+
+
+def test_recording_holds_what_the_report_says(case, scenario_runs) -> None:
+    """Read the real recording back: a recording that silently lost data fails here."""
+    sc, r = case
+    path = scenario_runs.recording(sc.name)
+    assert r["recording"] == path.name
+    rows = rec.entity_rows(path)
+    texts = {
+        c.entity_path: c.to_record_batch().to_pydict()["TextDocument:text"][0][0]
+        for c in RrdReader(path).stream()
+        if c.entity_path in ("/verdict", "/provenance")
+    }
+    assert texts["/verdict"] == rep.verdict_markdown(r)
+    assert f"seed {sc.seed}" in texts["/provenance"]
+    assert any(k.startswith("/iiwa7_r800_2f85/visual_geometries") for k in rows)
+    if r["stages"]["world"]["ran"]:
+        assert any(k.startswith("/world/bodies/") for k in rows)
+    if r["stages"]["learn"]["ran"]:
+        for m in rep.METHODS:
+            assert rows[f"/world/candidates/{m}"]["static"] == 1
+        for c in RrdReader(path).stream():
+            if c.entity_path == "/world/demos/twist/raw":
+                strips = c.to_record_batch().to_pydict()["LineStrips3D:strips"][0]
+                assert len(strips) == r["demonstrations"]["twist"]["count"]
+    ex = r.get("execution") or {}
+    if r["stages"]["execute"]["ran"]:
+        k = ex["trace_samples"]
+        for j in range(1, 8):
+            assert rows[f"/robot/joints/iiwa_joint_{j}"]["temporal"] == k
+        for series in ("clearance", "twist/angle_deg", "twist/advance_mm", "twist/slip_deg"):
+            assert rows[f"/series/{series}"]["temporal"] == k, series
+
+
+def test_cli_exit_code_and_table(scenario_runs) -> None:
+    reports = [scenario_runs.report(f.stem) for f in SCENARIO_FILES]
+    assert scenario_runs.returncode == (0 if all(r["passed"] for r in reports) else 1), (
+        scenario_runs.stderr[-3000:]
+    )
+    assert "Traceback" not in scenario_runs.stderr
+    for r in reports:
+        assert r["scenario"] in scenario_runs.stdout
+        assert ("PASS" if r["passed"] else "FAIL") in scenario_runs.stdout
+
+
+def test_same_scenario_and_seed_give_the_same_report(scenario_runs) -> None:
+    name = scenario_runs.repeat_name
+    first = scenario_runs.report(name)
+    second = json.loads((scenario_runs.repeat_out / f"{name}.json").read_text())
+    assert scenario_runs.repeat_returncode in (0, 1)
+    assert not (scenario_runs.repeat_out / f"{name}.rrd").exists()  # --no-record
+    a, b = rep.without_timings(first), rep.without_timings(second)
+    # the second run was not recorded; everything else must be identical
+    for x in (a, b):
+        x.pop("recording")
+        x["stages"].pop("record")
+    assert a == b

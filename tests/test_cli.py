@@ -1,0 +1,143 @@
+"""The ``lab`` command line: bad input gives exit 2 and one ``error:`` line (no traceback, no
+run started); ``list`` and ``replay``'s argument handling. The end-to-end ``lab run`` of every
+scenario is exercised once per session in ``tests/scenarios/``. No viewer is opened here."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lab import cli, record
+from lab.paths import SCENARIO_DIR
+
+GOOD = str(SCENARIO_DIR / "bolt_m30_nylon.yaml")
+
+
+def _bad_yaml(tmp: Path) -> str:
+    p = tmp / "bad.yaml"
+    p.write_text("name: [unclosed\n")
+    return str(p)
+
+
+def _typo(tmp: Path) -> str:
+    p = tmp / "typo.yaml"
+    p.write_text(
+        (SCENARIO_DIR / "bolt_m30_nylon.yaml").read_text().replace("description:", "descripton:")
+    )
+    return str(p)
+
+
+CASES = {
+    "missing-file": (lambda t: ["run", str(t / "nope.yaml")], "cannot read file"),
+    "malformed-yaml": (lambda t: ["run", _bad_yaml(t)], "malformed YAML"),
+    "unknown-key": (lambda t: ["run", _typo(t)], "descripton: unknown key"),
+    "negative-seed": (lambda t: ["run", GOOD, "--seed", "-1"], "seed"),
+    "jobs-zero": (lambda t: ["run", GOOD, "--jobs", "0"], "--jobs 0"),
+    "gui-many": (lambda t: ["run", GOOD, GOOD, "--gui"], "--gui"),
+    "duplicate": (lambda t: ["run", GOOD, GOOD], "given twice"),
+    "demos-no-dir": (lambda t: ["run", GOOD, "--demos", str(t / "none")], "no such directory"),
+    "out-is-a-file": (lambda t: ["run", GOOD, "--out", str(_file(t))], "--out"),
+    "replay-missing": (lambda t: ["replay", str(t / "x.rrd")], "no such recording file"),
+    "replay-not-rrd": (lambda t: ["replay", str(_file(t))], "expected a Rerun .rrd file"),
+    "replay-garbage": (lambda t: ["replay", str(_garbage(t))], "not a readable Rerun recording"),
+    "demos-bad-scenario": (
+        lambda t: ["demos", str(t / "nope.yaml"), "--out", str(t)],
+        "cannot read",
+    ),
+}
+
+
+def _file(tmp: Path) -> Path:
+    p = tmp / "plain.txt"
+    p.write_text("x")
+    return p
+
+
+def _garbage(tmp: Path) -> Path:
+    p = tmp / "g.rrd"
+    p.write_bytes(b"\x00garbage" * 50)
+    return p
+
+
+@pytest.mark.parametrize("case", list(CASES), ids=list(CASES))
+def test_bad_input_exits_2_with_one_line(
+    case: str, tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    started = []
+    monkeypatch.setattr(cli, "_run_all", lambda *a, **k: started.append(a) or [])
+    argv, expected = CASES[case]
+    code = cli.main(argv(tmp_path))
+    err = capsys.readouterr().err
+    assert code == 2
+    assert not started, "a run started despite bad input"
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("error: ")
+    assert expected in lines[0]
+    assert "Traceback" not in err
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [["run"], ["run", GOOD, "--jobs", "two"], ["frobnicate"], ["replay"]],
+    ids=["run-no-file", "jobs-not-int", "unknown-command", "replay-no-file"],
+)
+def test_usage_errors_exit_2(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exc:
+        cli.main(argv)
+    assert exc.value.code == 2
+    assert "Traceback" not in capsys.readouterr().err
+
+
+def test_list_shows_every_scenario(capsys: pytest.CaptureFixture[str]) -> None:
+    assert cli.main(["list"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    names = sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
+    assert [ln.split()[0] for ln in lines] == names
+    assert all(len(ln.split()) > 1 for ln in lines), "a scenario without description"
+
+
+@pytest.mark.parametrize("web", [False, True], ids=["native", "web"])
+def test_replay_launches_the_rerun_viewer_on_a_good_file(
+    web: bool, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    data = record.RecordingData(scenario="s", seed=0, verdict_md="v", provenance_md="p")
+    path = record.write_recording(tmp_path / "s.rrd", data)
+    calls: list[list[str]] = []
+    monkeypatch.setattr(record.subprocess, "call", lambda cmd: calls.append(cmd) or 0)
+    assert cli.main(["replay", str(path)] + (["--web"] if web else [])) == 0
+    assert len(calls) == 1
+    assert calls[0][-1] == str(path)
+    assert ("--web-viewer" in calls[0]) is web
+
+
+def test_demos_bad_demo_file_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A corrupt demonstration file under --demos is bad input: exit 2, one line."""
+    files = pytest.importorskip("lab.demo.files", reason="demonstration files not landed")
+    demos_dir = tmp_path / "demos"
+    demos_dir.mkdir()
+    (demos_dir / "bolt_m30_nylon_approach_00.csv").write_text("t,x\n0,nan-ish\n")
+    code = cli.main(["run", GOOD, "--demos", str(demos_dir), "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert err.startswith("error: ") and len(err.strip().splitlines()) == 1
+    assert issubclass(files.DemoFileError, ValueError)
+
+
+def test_table_formats_missing_figures_as_dash(capsys: pytest.CaptureFixture[str]) -> None:
+    from lab.report import skeleton
+    from lab.scenario import load_scenario
+
+    r = skeleton(load_scenario(GOOD))
+    r["twist"]["turned_angle_deg"] = np.float64(300.25)
+    cli._table(["bolt_m30_nylon", "other"], [r, None])
+    out = capsys.readouterr().out
+    assert "bolt_m30_nylon" in out and "300.25" in out and "FAIL" in out and "ERROR" in out
+
+
+def test_rerun_binary_is_installed() -> None:
+    cmd = record.viewer_command("x.rrd")
+    assert Path(cmd[0]).exists() or shutil.which(cmd[0]), cmd
