@@ -21,10 +21,10 @@ grip force. Phases (``lab.exec.figures.PHASES``):
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import pybullet as pb
 from scipy.spatial.transform import Rotation
 
 from lab import catalog
@@ -209,7 +209,7 @@ def _axis_path(
 
 
 def _follow(run: Runner, path: JointPath, hold_s: float = 0.0) -> None:
-    n = int(math.ceil((path.duration + hold_s) / run.dt))
+    n = math.ceil((path.duration + hold_s) / run.dt)
     for i in range(n):
         q, v = path.sample((i + 1) * run.dt)
         run.command_arm(q, v)
@@ -218,7 +218,7 @@ def _follow(run: Runner, path: JointPath, hold_s: float = 0.0) -> None:
 
 def _hold(run: Runner, q: np.ndarray, seconds: float) -> None:
     zero = np.zeros(7)
-    for _ in range(int(round(seconds / run.dt))):
+    for _ in range(round(seconds / run.dt)):
         run.command_arm(q, zero)
         run.step()
 
@@ -236,8 +236,6 @@ def _close(run: Runner, scenario: Scenario, q_hold: np.ndarray) -> float:
             continue
         left, right = run.pad_forces()
         fingers = run.r.fingers
-        import pybullet as pb
-
         v = [s[1] for s in pb.getJointStates(run.r.body, fingers, physicsClientId=run.c)]
         stalled = stalled + 1 if left > 0 and right > 0 and max(abs(x) for x in v) < 1e-3 else 0
         if stalled >= 3:
@@ -254,6 +252,7 @@ def _close(run: Runner, scenario: Scenario, q_hold: np.ndarray) -> float:
 
 
 def _open(run: Runner, q_hold: np.ndarray, half_open: float, force: float) -> None:
+    run.refresh_pad_contacts()
     run.command_fingers_position(half_open, force, FINGER_OPEN_SPEED_M_S)
     _hold(run, q_hold, RELEASE_S)
 
@@ -310,8 +309,6 @@ def _execute(
     # -- set-up (kinematic, before the first step) ---------------------------------------------
     half_open = min(_part_radius(scenario) + PAD_GAP_M, r.finger_stroke)
     r.set_arm(q_path[0])
-    import pybullet as pb
-
     for j in r.fingers:
         pb.resetJointState(r.body, j, half_open, 0.0, physicsClientId=world.client)
     world.set_solver_iterations(FREE_SOLVER_ITERATIONS)
@@ -353,7 +350,6 @@ def _execute(
 
     # -- grasp, twist, regrasps ----------------------------------------------------------------
     lead = _lead(scenario)
-    F = scenario.grasp.force_n
     h_pre = scenario.task.pregrasp_height_m
     psi = kin.psi_ref
     grip_forces: list[float] = []
@@ -376,7 +372,7 @@ def _execute(
         span = seg.t1 - seg.t0
         warp = len(twist_plan.segments) > 1
         duration = WARP_STRETCH * span if warp else span
-        n = int(math.ceil(duration / run.dt))
+        n = math.ceil(duration / run.dt)
         q_prev = q_grip
         slip = 0.0
         for k in range(n + 1):
@@ -400,12 +396,10 @@ def _execute(
             adv = world.object_advance()
             _follow(run, _axis_path(kin, adv, adv, psi, psi - seg.turn_back_rad, r.max_speed))
             psi -= seg.turn_back_rad
-        q_last = q_prev if seg.turn_back_rad == 0.0 else kin.q(adv, psi)
     theta_release = world.object_angle()
     begin("retract", CONTACT_SOLVER_ITERATIONS)
     adv = world.object_advance()
     _follow(run, _axis_path(kin, adv, adv + h_pre, psi, psi, r.max_speed), hold_s=0.1)
-    del q_last
     run.finish()
 
     theta_end = world.object_angle()

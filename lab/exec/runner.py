@@ -26,6 +26,20 @@ ARM_POSITION_GAIN = 0.3
 ARM_VELOCITY_GAIN = 1.0
 #: Clearance queries look this far [m]; farther counts as this value.
 CLEARANCE_RANGE_M = 0.5
+TRACE_KEYS = (
+    "sim_time",
+    "q",
+    "fingers",
+    "tcp_pos",
+    "tcp_xyzw",
+    "object_angle",
+    "object_advance",
+    "slip",
+    "joint_torque",
+    "grip_force",
+    "clearance",
+    "phase",
+)
 
 
 @dataclass
@@ -75,11 +89,7 @@ class Runner:
         self.forces = self.r.max_torque.tolist()
         self.clearance = {name: math.inf for name in w.obstacles}
         self._obstacle_names = {b: n for n, b in w.obstacles.items()}
-        for key in (
-            "sim_time q fingers tcp_pos tcp_xyzw object_angle object_advance slip "
-            "joint_torque grip_force clearance phase"
-        ).split():
-            self._rows[key] = []
+        self._rows = {k: [] for k in TRACE_KEYS}
         self.theta_start = w.object_angle()
         self.adv_start = w.object_advance()
         self._wall0 = time.perf_counter()
@@ -158,6 +168,8 @@ class Runner:
         self._k += 1
         if self._k % self.sample_every == 0:
             self.sample(q, tau)
+            if self.grip is not None:
+                self.refresh_pad_contacts()
         return q, v
 
     # -- measurements --------------------------------------------------------------------------
@@ -178,6 +190,23 @@ class Runner:
             )
             out.append(float(sum(p[9] for p in pts)))
         return out[0], out[1]
+
+    def refresh_pad_contacts(self) -> None:
+        """Drop and rebuild the pad-part contact manifolds, without a physics step.
+
+        Bullet's persistent manifold keeps each cached point's world normal when both bodies
+        rotate together, so while the gripped part turns, old points keep normals that are up
+        to the turned angle stale; on release such a point holds a pad shut (seen: 190 N on a
+        pad that was commanded open, dragging the arm). Toggling the pair's collision filter
+        and re-running collision detection leaves only fresh points.
+        """
+        w = self.world
+        for value in (0, 1):
+            for f in self.r.fingers:
+                pb.setCollisionFilterPair(
+                    self.r.body, w.object_body, f, w.part_link, value, physicsClientId=self.c
+                )
+            pb.performCollisionDetection(physicsClientId=self.c)
 
     def start_grip(self) -> None:
         psi, _, _ = self.tcp_yaw()
