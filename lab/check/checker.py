@@ -34,6 +34,8 @@ from lab.check.scene import build_scene
 
 __all__ = ["CandidateCheck", "check_candidates", "resample_candidate"]
 
+#: Share of time (vs arc length) in the progress measure that places the waypoints.
+TIME_WEIGHT = 0.2
 #: Orientation residual accepted as reached (rad); the position tolerance is the scenario's.
 IK_ORIENTATION_TOL_RAD = 1e-3
 
@@ -131,18 +133,26 @@ def _orientations_for(
 def resample_candidate(
     t: np.ndarray, Y: np.ndarray, quat_xyzw: np.ndarray, waypoints: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Waypoints uniform in time: t (n,) s, Y (n, 3) m, quaternions (n, 4) / (m, 4) / (1, 4)
-    -> t_w (W,) s, P (W, 3) m, R (W, 3, 3). Positions are interpolated linearly, orientations by
-    slerp (quaternions not matching ``t`` in length are spread uniformly over the same span)."""
+    """Waypoints spread evenly in path progress: t (n,) s, Y (n, 3) m, quaternions (n, 4),
+    (m, 4) or (1, 4) -> t_w (W,) s, P (W, 3) m, R (W, 3, 3).
+
+    Why not uniform in time: a DMP rollout runs until it has settled (several times its
+    duration) and a uniform grid would put most waypoints on the still tail. Progress blends
+    arc length (weight ``1 - TIME_WEIGHT``) with time, so the moving part is resolved finely
+    and the tail still gets a few waypoints. Positions are interpolated linearly, orientations
+    by slerp (quaternions not matching ``t`` in length are spread uniformly over its span).
+    """
     t = np.asarray(t, dtype=float)
     Y = np.asarray(Y, dtype=float)
     if t.ndim != 1 or Y.shape != (len(t), 3) or len(t) < 2:
-        raise ValueError(
-            f"candidate needs t (n,) and Y (n, 3) with n >= 2; got {t.shape}, {Y.shape}"
-        )
+        raise ValueError(f"candidate needs t (n,) and Y (n, 3), n >= 2; got {t.shape}, {Y.shape}")
     if not np.all(np.diff(t) > 0):
         raise ValueError("candidate times must increase strictly")
-    tw = np.linspace(t[0], t[-1], waypoints)
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(Y, axis=0), axis=1))])
+    tn = (t - t[0]) / (t[-1] - t[0])
+    progress = TIME_WEIGHT * tn + (1.0 - TIME_WEIGHT) * (arc / arc[-1] if arc[-1] > 0 else tn)
+    tw = np.interp(np.linspace(0.0, 1.0, waypoints), progress, t)
+    tw[0], tw[-1] = t[0], t[-1]
     P = np.column_stack([np.interp(tw, t, Y[:, i]) for i in range(3)])
     if len(quat_xyzw) == 1:
         R = np.broadcast_to(Rotation.from_quat(quat_xyzw[0]).as_matrix(), (waypoints, 3, 3))
@@ -343,7 +353,31 @@ def _start_configurations(
     for k in range(K):
         key = np.round(np.concatenate([P0[k], R0[k].ravel()]), 9).tobytes()
         if key not in cache:
-            quat = Rotation.from_matrix(R0[k]).as_quat()
-            cache[key] = np.asarray(ik.solve(P0[k], quat, tol_m=tol_m).q, dtype=float)
+            cache[key] = _best_start(ik, P0[k], Rotation.from_matrix(R0[k]).as_quat(), tol_m)
         out[k] = cache[key]
     return out
+
+
+def _posture_score(q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> float:
+    """Distance (rad) to the nearest joint limit or to the iiwa's singular A2/A4/A6 = 0."""
+    return float(min(np.min(q - lower), np.min(upper - q), *np.abs(q[[1, 3, 5]])))
+
+
+def _best_start(ik: Any, p: np.ndarray, quat: np.ndarray, tol_m: float) -> np.ndarray:
+    """Among IK answers from the solver's seed list, the best-conditioned reached posture.
+
+    Why: the start posture fixes the arm's branch for the whole warm-started path, and one
+    close to A2 = 0 (A1 and A3 aligned) makes the path swing A1/A3 at the singularity.
+    """
+    lower, upper = ik.robot.lower, ik.robot.upper
+    best, best_score = None, -math.inf
+    for seed in getattr(ik, "SEEDS", ()):
+        res = ik.solve(p, quat, seed=np.asarray(seed, dtype=float), tol_m=tol_m)
+        if not res.ok(tol_m):
+            continue
+        score = _posture_score(np.asarray(res.q), lower, upper)
+        if score > best_score:
+            best, best_score = np.asarray(res.q, dtype=float), score
+    if best is None:
+        best = np.asarray(ik.solve(p, quat, tol_m=tol_m).q, dtype=float)
+    return best

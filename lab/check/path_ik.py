@@ -25,6 +25,10 @@ __all__ = ["PathIK", "orientation_log", "solve_paths"]
 DAMPING = 1e-3
 #: Largest joint step of one Newton iteration (rad); keeps far starts stable.
 MAX_STEP_RAD = 0.5
+#: Null-space push away from a joint limit, per waypoint, as a fraction of the intrusion into
+#: the band LIMIT_BAND_RAD before the limit (small, so neighbours stay close).
+LIMIT_GAIN = 0.1
+LIMIT_BAND_RAD = np.radians(15.0)
 #: Newton iterations for the first waypoint (it may start far from a given q_start).
 FIRST_ITERATIONS = 30
 #: Batch polishing iterations after the predictor pass.
@@ -95,9 +99,14 @@ def _errors(
     return e, J
 
 
-def _step(J: np.ndarray, e: np.ndarray) -> np.ndarray:
-    A = J @ np.swapaxes(J, -1, -2) + (DAMPING**2) * np.eye(6)
-    dq = (np.swapaxes(J, -1, -2) @ np.linalg.solve(A, e[..., None]))[..., 0]
+def _step(J: np.ndarray, e: np.ndarray, null: np.ndarray | None = None) -> np.ndarray:
+    """Damped least-squares step for task error e (n, 6); ``null`` (n, 7) is a joint-space
+    motion projected into the Jacobian's null space (it does not move the TCP)."""
+    Jt = np.swapaxes(J, -1, -2)
+    A = J @ Jt + (DAMPING**2) * np.eye(6)
+    dq = (Jt @ np.linalg.solve(A, e[..., None]))[..., 0]
+    if null is not None:
+        dq = dq + null - (Jt @ np.linalg.solve(A, (J @ null[..., None])))[..., 0]
     big = np.abs(dq).max(axis=-1, keepdims=True)
     return dq * np.minimum(1.0, MAX_STEP_RAD / np.maximum(big, 1e-300))
 
@@ -148,9 +157,14 @@ def solve_paths(
         model, np.asarray(q0, dtype=float).reshape(K, 7), P[:, 0], Rt[:, 0], FIRST_ITERATIONS
     )
     Q[:, 0] = q
+    mid = 0.5 * (model.lower + model.upper)
+    half = 0.5 * (model.upper - model.lower)
     for i in range(1, W):  # predictor: one Newton step from the previous waypoint's answer
         e, J = _errors(model, q, P[:, i], Rt[:, i])
-        q = q + _step(J, e)
+        # Redundancy: inside LIMIT_BAND_RAD of a limit, move away from it in the null space
+        # (gradient projection), so the seventh degree of freedom keeps the joints off limits.
+        excess = np.maximum(np.abs(q - mid) - (half - LIMIT_BAND_RAD), 0.0)
+        q = q + _step(J, e, -LIMIT_GAIN * np.sign(q - mid) * excess)
         Q[:, i] = q
     flat = _newton(
         model, Q.reshape(K * W, 7), P.reshape(-1, 3), Rt.reshape(-1, 3, 3), POLISH_ITERATIONS
