@@ -9,17 +9,10 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 from lab.demo.demonstrator import DemonstrationError, demonstrate
 from lab.demo.files import DemoFileError, Fmt, save_demos
+from lab.pipeline import demo_rng
 from lab.scenario import ScenarioError, load_scenario
-
-
-def demo_rng(seed: int) -> np.random.Generator:
-    """The demonstrator's Generator: the first child of the run's Generator (contracts.md), so
-    ``lab demos`` writes the demonstrations ``lab run`` would make."""
-    return np.random.default_rng(seed).spawn(1)[0]
 
 
 def write_demos_command(
@@ -33,7 +26,8 @@ def write_demos_command(
     try:
         sc = load_scenario(scenario_path, seed=seed)
         t0 = time.perf_counter()
-        demos = demonstrate(sc, demo_rng(sc.seed))
+        # The run's own demonstrator stream, so ``lab run --demos DIR`` reproduces ``lab run``.
+        demos = demonstrate(sc, demo_rng(sc))
         paths = save_demos(demos, out_dir, sc, fmt=fmt)
     except (ScenarioError, DemonstrationError, DemoFileError) as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -446,6 +446,7 @@ def _draw_hand(rng: np.random.Generator, d: Demonstrator, route: _Route) -> _Han
         "tremor_amplitude_m": amp,
         "hesitation_times_s": prog.hesitation_times_s,
         "glitch_indices": hit,
+        "glitch_events": sum(1 for i in hit if i - 1 not in hit),
     }
     return _Hand(n, substeps, dt, prog.s, dev + drift, tremor, glitch_offsets, truth)
 

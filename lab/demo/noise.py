@@ -22,8 +22,10 @@ import numpy as np
 HESITATION_SPAN = (0.2, 0.8)
 #: A hesitation slows the hand to between 0 and 15 % of its speed ...
 HESITATION_DEPTH = (0.85, 1.0)
-#: ... for about this long (s, full width of the dip).
-HESITATION_WIDTH_S = (0.4, 0.8)
+#: ... for this long (s, the flat bottom of the dip).
+HESITATION_WIDTH_S = (0.3, 0.6)
+#: A hand slows into and out of a hesitation over this long (s, raised-cosine ramps).
+HESITATION_RAMP_S = 0.7
 #: The random part of the speed profile varies on this time scale (s): hand speed changes
 #: over a second or two, not within a sample.
 SPEED_MODE_PERIOD_S = (1.0, 4.0)
@@ -79,6 +81,12 @@ def base_speed(tau: np.ndarray, kind: str) -> np.ndarray:
     raise ValueError(f"unknown speed profile kind {kind!r}; expected 'bell' or 'plateau'")
 
 
+def hesitation_dip(t: np.ndarray, centre: float, width: float, ramp: float) -> np.ndarray:
+    """(n,) 0..1 dip: 1 for ``width`` s around ``centre``, raised-cosine ramps of ``ramp`` s."""
+    u = np.abs(t - centre) - 0.5 * width
+    return np.where(u <= 0, 1.0, np.where(u < ramp, 0.5 + 0.5 * np.cos(np.pi * u / ramp), 0.0))
+
+
 def progress_profile(
     rng: np.random.Generator,
     t: np.ndarray,
@@ -106,8 +114,7 @@ def progress_profile(
             c = lo + slot * (i + rng.uniform(0.2, 0.8))
             depth = rng.uniform(*HESITATION_DEPTH)
             width = rng.uniform(*HESITATION_WIDTH_S)
-            # A flat-bottomed dip: the hand nearly stops for about ``width`` seconds.
-            dip = np.exp(-(((t - c) / (0.5 * width)) ** 4))
+            dip = hesitation_dip(t, c, width, HESITATION_RAMP_S)
             factor = factor * (1.0 - depth * dip)
             centres.append(float(c))
     speed = base_speed(tau, kind) * factor
