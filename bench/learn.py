@@ -1,0 +1,216 @@
+"""Learner benchmark: each stage of lab.learn next to the reference libraries doing the same
+work, in the same run, threads pinned to 1 for all (threadpoolctl). Prints one JSON line.
+
+Workload (paper sized): 10 twist demonstrations of 75-93 samples x 6 channels at 10 Hz with
+tremor and spikes; a 3-D approach demonstration, 50 basis functions, 1000-step rollouts
+(dt = 1 ms, tau = 1 s), six candidates (one ellipsoid obstacle). Times are the best of
+``REPEAT`` runs, in ms.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import sys
+import time
+import types
+from pathlib import Path
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from lab.learn import (
+    DMP,
+    Superquadric,
+    align_to_reference,
+    equidistant_delete,
+    gmr,
+    learn_twist,
+    make_field,
+    plan_candidates,
+    remove_spikes,
+    select_by_bic,
+    unwrap_angles,
+)
+from lab.learn.dtw import dtw_batch, standardise
+
+REPEAT = 5
+
+
+def best_ms(fn, repeat: int = REPEAT) -> float:
+    fn()
+    ts = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return round(1e3 * min(ts), 3)
+
+
+def twist_demos(rng: np.random.Generator) -> list[np.ndarray]:
+    demos = []
+    for _ in range(10):
+        n = int(rng.integers(75, 94))
+        s = np.linspace(0, 1, n)
+        p = 3 * s**2 - 2 * s**3
+        X = np.column_stack(
+            [
+                0.4 + 0.003 * np.sin(2 * np.pi * s),
+                0.1 + 0.002 * s,
+                0.3 - 0.003 * p,
+                np.pi - 0.05 + 0.02 * np.sin(np.pi * s),
+                0.01 * np.cos(np.pi * s),
+                np.pi - 0.3 + np.deg2rad(300) * p,
+            ]
+        )
+        X += rng.normal(0, 1, X.shape) * [3e-4, 3e-4, 3e-4, 4e-3, 4e-3, 4e-3]
+        X[rng.integers(5, n - 5), 5] += 0.5
+        X[:, 3:] = (X[:, 3:] + np.pi) % (2 * np.pi) - np.pi
+        demos.append(X)
+    return demos
+
+
+def approach_demo() -> tuple[np.ndarray, np.ndarray]:
+    t = np.linspace(0.0, 1.0, 101)
+    s = t
+    y0, g = np.array([-0.45, 0.30, 0.60]), np.array([-0.68226, 0.07435, 0.36378])
+    Y = y0 + np.outer(10 * s**3 - 15 * s**4 + 6 * s**5, g - y0)
+    Y[:, 2] += 0.08 * 64 * s**3 * (1 - s) ** 3
+    return t, Y
+
+
+def mp_modules():
+    """movement_primitives' DMP and coupling modules without pytransform3d (see tests)."""
+    import movement_primitives
+    from scipy.spatial.transform import Rotation
+
+    base = Path(movement_primitives.__file__).parent / "dmp"
+    if "movement_primitives.dmp" not in sys.modules:
+        pkg = types.ModuleType("movement_primitives.dmp")
+        pkg.__path__ = [str(base)]
+        sys.modules["movement_primitives.dmp"] = pkg
+    try:
+        importlib.import_module("pytransform3d.rotations")
+    except ImportError:
+        pr = types.ModuleType("pytransform3d.rotations")
+        pr.norm_vector = lambda v: v / np.linalg.norm(v) if np.linalg.norm(v) > 0 else v
+        pr.matrix_from_compact_axis_angle = lambda a: Rotation.from_rotvec(a).as_matrix()
+        pkg3 = types.ModuleType("pytransform3d")
+        pkg3.__path__ = []
+        sys.modules.update({"pytransform3d": pkg3, "pytransform3d.rotations": pr})
+        for sub in ("batch_rotations", "transformations"):
+            sys.modules[f"pytransform3d.{sub}"] = types.ModuleType(sub)
+    return (
+        importlib.import_module("movement_primitives.dmp._dmp"),
+        importlib.import_module("movement_primitives.dmp._coupling_terms"),
+    )
+
+
+def main() -> None:
+    out: dict[str, object] = {"schema": "screwlab.bench.learn/1", "unit": "ms", "threads": 1}
+    rng = np.random.default_rng(0)
+    demos = twist_demos(rng)
+    L = min(len(d) for d in demos)
+    t_ap, Y_ap = approach_demo()
+    ob = Superquadric(Y_ap[50] + [0.0, 0.0, -0.02], [0.05, 0.05, 0.04])
+    with threadpool_limits(1):
+        # ---- preprocessing
+        def pre():
+            return [
+                equidistant_delete(remove_spikes(unwrap_angles(d, slice(3, 6))).X, L) for d in demos
+            ]
+
+        cut = pre()
+        out["preprocess"] = best_ms(pre)
+        # ---- DTW: ten warping paths onto the mean
+        mu, sd = standardise(cut)
+        Z = (np.stack(cut) - mu) / sd
+        ref = Z.mean(axis=0)
+        out["dtw_10_paths"] = best_ms(lambda: dtw_batch(Z, ref))
+        from dtaidistance import dtw_ndim
+
+        out["ref_dtaidistance_10_paths"] = best_ms(
+            lambda: [dtw_ndim.warping_path(z, ref, use_c=True) for z in Z]
+        )
+        aligned = align_to_reference(cut)
+        out["dtw_align_2_iter"] = best_ms(lambda: align_to_reference(cut))
+        # ---- GMM BIC scan
+        t = np.arange(L) * 0.1
+        data = np.concatenate([np.column_stack([t, a]) for a in aligned])
+        data = (data - data.mean(0)) / data.std(0)
+        out["gmm_bic_k1_8_1init"] = best_ms(lambda: select_by_bic(data, 8, rng=0), 3)
+        from sklearn.mixture import GaussianMixture
+
+        def sk_scan(n_init):
+            return [
+                GaussianMixture(k, covariance_type="full", n_init=n_init, random_state=0)
+                .fit(data)
+                .bic(data)
+                for k in range(1, 9)
+            ]
+
+        out["ref_sklearn_bic_k1_8_1init"] = best_ms(lambda: sk_scan(1), 3)
+        out["gmm_bic_k1_8_5init"] = best_ms(lambda: select_by_bic(data, 8, rng=0, n_init=5), 2)
+        out["ref_sklearn_bic_k1_8_5init"] = best_ms(lambda: sk_scan(5), 2)
+        model, _ = select_by_bic(data, 8, rng=0)
+        # ---- GMR at 75 queries with covariance
+        xq = data[:L, 0]  # the 75 standardised sample times
+        out["gmr_75q"] = best_ms(lambda: gmr(model, xq))
+        from gmr import GMM
+
+        ref_gmm = GMM(model.n_components, model.weights_, model.means_, model.covariances_)
+        out["ref_gmr_pkg_75q"] = best_ms(lambda: [ref_gmm.condition([0], [x]).to_mvn() for x in xq])
+        out["learn_twist_total"] = best_ms(lambda: learn_twist(demos, rng=0), 3)
+        # ---- DMP
+        out["dmp_fit"] = best_ms(lambda: DMP(n_basis=50, K=1050.0).fit(t_ap, Y_ap))
+        dmp = DMP(n_basis=50, K=1050.0).fit(t_ap, Y_ap)
+        out["dmp_rollout_1000_none"] = best_ms(lambda: dmp.rollout(dt=0.001, t_end=0.999))
+        for m in ("point_static", "point_dynamic", "steering", "volume_static", "volume_dynamic"):
+            f = make_field(m, [ob])
+            out[f"dmp_rollout_1000_{m}"] = best_ms(
+                lambda f=f: dmp.rollout(dt=0.001, t_end=0.999, coupling=f)
+            )
+        dt_c = dmp.settle_time() / 999  # six settled candidates of 1000 steps each
+        out["plan_6_candidates_1000_steps"] = best_ms(
+            lambda: plan_candidates(dmp, Y_ap[0], Y_ap[-1], [ob], None, dt=dt_c)
+        )
+        out["learner_stage_total"] = round(
+            out["learn_twist_total"] + out["dmp_fit"] + out["plan_6_candidates_1000_steps"], 3
+        )
+        # ---- reference DMPs
+        import pydmps
+
+        d = pydmps.dmp_discrete.DMPs_discrete(n_dmps=3, n_bfs=50, dt=0.001)
+        d.imitate_path(Y_ap.T)
+
+        def pyd(field=None):
+            d.reset_state()
+            if field is None:
+                return d.rollout(timesteps=1000)
+            for _ in range(1000):
+                y = d.step(external_force=field(d.y, d.dy))[0]
+            return y
+
+        out["ref_pydmps_rollout_1000"] = best_ms(pyd, 3)
+        try:
+            mpd, mpc = mp_modules()
+            m = mpd.DMP(3, execution_time=1.0, dt=0.001, n_weights_per_dim=50, int_dt=0.001)
+            m.imitate(t_ap, Y_ap)
+            out["ref_mp_rollout_1000"] = best_ms(lambda: m.open_loop(step_function="rk4"), 3)
+            ct = mpc.CouplingTermObstacleAvoidance3D(ob.center)
+            out["ref_mp_rollout_1000_steering"] = best_ms(
+                lambda: m.open_loop(step_function="rk4", coupling_term=ct), 2
+            )
+            out["ref_pydmps_rollout_1000_steering"] = best_ms(
+                lambda: pyd(lambda y, dy: mpc.obstacle_avoidance_acceleration_3d(y, dy, ob.center)),
+                2,
+            )
+        except ImportError as e:  # pragma: no cover - reference library missing
+            out["ref_mp_error"] = str(e)
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()
