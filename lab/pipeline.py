@@ -359,19 +359,119 @@ def _report_learned(st: _State) -> None:
     tw["gmr_length"] = len(L.twist.t)
 
 
-def _execute_world(st: _State, gui: bool) -> None:
-    """Build the world (and, once the executor lands, run the plan in it)."""
-    (build_world,) = _need("lab.sim.world", "build_world")
-    import pybullet as pb  # only here: the world build needs a client the pipeline owns
+@contextlib.contextmanager
+def _physics(gui: bool) -> Iterator[int]:
+    """A PyBullet client owned by this run (DIRECT, or the GUI for a user at a desktop)."""
+    import pybullet as pb  # the world needs a client the pipeline owns; closed on the way out
 
     client = pb.connect(pb.GUI if gui else pb.DIRECT)
     try:
-        world = build_world(st.scenario, client)
-        st.world_geometry = list(world.geometry)
-        world.remove()
+        yield client
     finally:
         if pb.isConnected(client):
             pb.disconnect(client)
+
+
+def _build_world(st: _State, client: int) -> Any:
+    (build_world,) = _need("lab.sim.world", "build_world")
+    world = build_world(st.scenario, client)
+    st.world_geometry = list(world.geometry)
+    return world
+
+
+def _static_bodies(geometry: list[Any]) -> list[Any]:
+    """The world's non-obstacle shapes (fixture, pedestal, the object at rest) for the checker.
+
+    The obstacles come from the scenario inside ``build_scene``; a convex shape keeps its mesh.
+    """
+    Body, Primitive = _need("lab.check", "Body", "Primitive")
+    out = []
+    for g in geometry:
+        if g.name.startswith("obstacle:"):
+            continue
+        if g.shape == "convex":
+            prim = Primitive("convex", tuple(g.size), vertices=g.vertices, faces=g.faces)
+            out.append(Body(name=g.name, primitive=prim, T_parent_body=np.asarray(g.T_base)))
+        else:
+            out.append(g)
+    return out
+
+
+def _check(st: _State, ik: Any) -> None:
+    check_candidates, select = _need("lab.check", "check_candidates", "select")
+    if st.learned is None:
+        raise StageMissing("no candidates (the learn stage did not run)")
+    L: Learned = st.learned
+    checks = check_candidates(
+        st.scenario,
+        L.candidates,
+        L.orientation_xyzw,
+        ik,
+        static_bodies=_static_bodies(st.world_geometry),
+        q_start=st.q_start,
+    )
+    sel = select(checks)
+    st.checks, st.selection = checks, sel
+    a = st.report["approach"]
+    for c in a["candidates"]:
+        ck = checks[c["method"]]
+        c.update(ck.summary())
+        c["selected"] = c["method"] == sel.method
+    a["selected"] = sel.method
+    a["tie"] = list(sel.ties) or None
+    a["selection_reasons"] = list(sel.reasons)
+    if sel.method is None:
+        st.failures.append("no feasible approach candidate: " + "; ".join(sel.reasons[1:]))
+    else:
+        a["planned_end_error_pct"] = checks[sel.method].end_error_pct
+
+
+def _execute(st: _State, world: Any, ik: Any) -> None:
+    execute, ExecutionPlan = _need("lab.execute", "execute", "ExecutionPlan")
+    if st.selection is None:
+        raise StageMissing("no checked plan (the check stage did not run)")
+    if st.selection.method is None:
+        raise StageMissing("not executed: no feasible approach candidate")
+    ck = st.checks[st.selection.method]
+    L: Learned = st.learned
+    plan = ExecutionPlan(
+        approach_t=np.asarray(ck.t),
+        approach_q=np.asarray(ck.q),
+        twist_t=np.asarray(L.twist.t),
+        twist_T=L.T_twist,
+        approach_goal=st.scenario.T_base_pregrasp()[:3, 3],
+    )
+    st.execution = execute(st.scenario, world, plan, ik=ik)
+    f, tr = st.execution.figures, st.execution.trace
+    a, tw = st.report["approach"], st.report["twist"]
+    a["executed_end_error_pct"] = f.executed_end_error_pct
+    a["executed_min_clearance_m"] = f.executed_min_clearance_m
+    tw.update(
+        turned_angle_deg=f.turned_angle_deg,
+        slip_deg=f.slip_deg,
+        axial_advance_mm=f.axial_advance_mm,
+        expected_advance_mm=f.expected_advance_mm,
+        regrasps=f.regrasps,
+        peak_joint_torque_nm=list(f.peak_joint_torque_nm),
+    )
+    ex = f.as_dict()
+    ex["trace_samples"] = len(tr.sim_time)
+    ex["sim_time_s"] = float(tr.sim_time[-1]) if len(tr.sim_time) else 0.0
+    ex["steps"] = dict(st.execution.steps)
+    ex["solver_iterations"] = dict(st.execution.solver_iterations)
+    st.report["execution"] = ex
+    st.timings["execute_phases"] = dict(st.execution.wall_s)
+
+
+def _verdict(st: _State) -> None:
+    (judge,) = _need("lab.verdict", "judge")
+    if st.selection is not None and st.selection.method is None:
+        return  # judged already: an infeasible plan is a failed verdict (DESIGN.md section 3)
+    if st.execution is None:
+        raise StageMissing("lab.verdict: nothing was executed to judge")
+    v = judge(st.scenario, st.execution.figures)
+    st.failures.extend(v.failures)
+    st.verdict = v
 
 
 # -- report and recording -----------------------------------------------------------------------
@@ -389,30 +489,139 @@ def _finish_report(st: _State) -> None:
     r["passed"] = bool(stages["verdict"]["ran"] and not st.failures)
 
 
-def _geometry_parts(geometry: list[Any]) -> Any:
-    """World collision shapes (lab.sim.objects.BodyGeometry) as recorder bodies, static."""
+def _part(g: Any, color: tuple[int, int, int]) -> Any:
+    """One world collision shape (``lab.sim.objects.BodyGeometry``) as a recorder primitive."""
     from lab import record as rec
 
-    colors = {"fixture": (110, 110, 120), "pedestal": (140, 140, 150)}
+    size = np.asarray(g.size, dtype=float)
+    if g.shape == "box":
+        return rec.Part("box", size / 2, color=color)
+    if g.shape == "ellipsoid":
+        return rec.Part("ellipsoid", size, color=color)
+    if g.shape == "cylinder":
+        return rec.Part("cylinder", np.array([size[0], size[0], size[1] / 2]), color=color)
+    if g.shape == "convex" and g.vertices is not None and g.faces is not None:
+        return rec.Part("mesh", size / 2, color=color, vertices=g.vertices, faces=g.faces)
+    return None
+
+
+def _geometry_parts(st: _State) -> Any:
+    """World shapes as recorder bodies; the object's links move with the traced joints.
+
+    A moving link's pose at trace time t: ``T_obj · Tz(advance) · Rz(angle) · T_obj⁻¹ · T_build``
+    (the advance and turn joints act along and about the object's z; the trace measures both
+    from the start of the execution, when the world was as built).
+    """
+    from lab import record as rec
+
+    colors = {"fixture": (110, 110, 120), "pedestal": (140, 140, 150), "floor": (200, 200, 200)}
+    T_obj = st.scenario.T_base_object()
+    T_inv = np.linalg.inv(T_obj)
+    tr = st.execution.trace if st.execution is not None else None
     bodies = []
-    for i, g in enumerate(geometry):
-        if g.moving:
-            continue
-        color = (220, 60, 60) if g.name.startswith("obstacle") else colors.get(g.name, (160,) * 3)
-        size = np.asarray(g.size, dtype=float)
-        if g.shape == "box":
-            part = rec.Part("box", size / 2, color=color)
-        elif g.shape == "ellipsoid":
-            part = rec.Part("ellipsoid", size, color=color)
-        elif g.shape == "cylinder":
-            part = rec.Part("cylinder", np.array([size[0], size[0], size[1] / 2]), color=color)
-        elif g.shape == "convex" and g.vertices is not None:
-            part = rec.Part("mesh", size / 2, color=color, vertices=g.vertices, faces=g.faces)
+    for i, g in enumerate(st.world_geometry):
+        if g.name.startswith("obstacle"):
+            color = (220, 60, 60)
+        elif g.moving:
+            color = (230, 190, 60)
         else:
+            color = colors.get(g.name, (160, 160, 160))
+        part = _part(g, color)
+        if part is None:
             continue
         name = "".join(ch if ch.isalnum() or ch in "_-" else "_" for ch in g.name)
-        bodies.append(rec.Body(f"{name}_{i}", (part,), np.asarray(g.T_base, dtype=float)))
+        T0 = np.asarray(g.T_base, dtype=float)
+        t = Ts = None
+        if g.moving and tr is not None and len(tr.sim_time):
+            k = len(tr.sim_time)
+            M = np.tile(np.eye(4), (k, 1, 1))
+            ang = np.asarray(tr.object_angle, dtype=float)
+            M[:, :3, :3] = Rotation.from_rotvec(np.outer(ang, [0.0, 0.0, 1.0])).as_matrix()
+            M[:, 2, 3] = np.asarray(tr.object_advance)
+            Ts = T_obj @ M @ (T_inv @ T0)
+            t = np.asarray(tr.sim_time, dtype=float)
+        bodies.append(rec.Body(f"{name}_{i}", (part,), T0, t=t, T_base_body_t=Ts))
     return tuple(bodies)
+
+
+def _series(st: _State) -> tuple[Any, ...]:
+    """Time series of the execution trace on ``sim_time``."""
+    from lab import record as rec
+
+    if st.execution is None:
+        return ()
+    tr, f, sc = st.execution.trace, st.execution.figures, st.scenario
+    t = np.asarray(tr.sim_time, dtype=float)
+    if not len(t):
+        return ()
+    k = len(t)
+    out = []
+    clear = np.asarray(tr.clearance, dtype=float)
+    out.append(
+        rec.Series(
+            "clearance",
+            t,
+            np.column_stack([np.where(np.isfinite(clear), clear, np.nan), np.full(k, _margin(sc))]),
+            ("clearance_m", "margin_m"),
+        )
+    )
+    lower, upper = np.radians(f.joint_lower_deg), np.radians(f.joint_upper_deg)
+    q = np.asarray(tr.q, dtype=float)
+    tau = np.asarray(tr.joint_torque, dtype=float)
+    tmax = np.asarray(f.max_joint_torque_nm, dtype=float)
+    for j in range(q.shape[1]):
+        out.append(
+            rec.Series(
+                f"joints/A{j + 1}",
+                t,
+                np.degrees(np.column_stack([q[:, j], np.full(k, lower[j]), np.full(k, upper[j])])),
+                (f"A{j + 1}_deg", "lower_deg", "upper_deg"),
+            )
+        )
+        out.append(
+            rec.Series(
+                f"torques/A{j + 1}",
+                t,
+                np.column_stack([tau[:, j], np.full(k, -tmax[j]), np.full(k, tmax[j])]),
+                (f"A{j + 1}_nm", "min_nm", "max_nm"),
+            )
+        )
+    angle = sc.turn_sign * np.degrees(np.asarray(tr.object_angle, dtype=float))
+    out.append(
+        rec.Series(
+            "twist/angle_deg",
+            t,
+            np.column_stack([angle, np.full(k, sc.task.turn_deg)]),
+            ("turned_deg", "target_deg"),
+        )
+    )
+    adv = np.asarray(tr.object_advance, dtype=float) * 1000.0
+    out.append(
+        rec.Series(
+            "twist/advance_mm",
+            t,
+            np.column_stack([adv, np.full(k, sc.expected_advance_m * 1000.0)]),
+            ("advance_mm", "expected_mm"),
+        )
+    )
+    out.append(
+        rec.Series("twist/slip_deg", t, np.degrees(np.asarray(tr.slip, dtype=float)), ("slip_deg",))
+    )
+    out.append(
+        rec.Series(
+            "grip/force_n",
+            t,
+            np.column_stack([np.asarray(tr.grip_force, float), np.full(k, sc.grasp.force_n)]),
+            ("pad_force_n", "commanded_n"),
+        )
+    )
+    out.append(rec.Series("grip/phase", t, np.asarray(tr.phase, dtype=float), ("phase_index",)))
+    return tuple(out)
+
+
+def _margin(sc: Scenario) -> float:
+    m = sc.expect.min_clearance_m
+    return sc.checks.clearance_margin_m if m is None else m
 
 
 def _twist_profile(st: _State) -> Any:
@@ -446,11 +655,19 @@ def _recording_data(st: _State) -> Any:
     """Copy what the stages produced into the recorder's plain-array form."""
     from lab import record as rec
 
-    robot = None
-    if st.q_start is not None:
-        # Before the executor lands: the robot standing at the IK answer for the start pose.
-        names = tuple(f"iiwa_joint_{i}" for i in range(1, 8))
-        robot = rec.JointMotion(np.zeros(1), names, np.asarray(st.q_start, dtype=float)[None, :])
+    robot = tcp_t = tcp_p = None
+    arm = tuple(f"iiwa_joint_{i}" for i in range(1, 8))
+    if st.execution is not None and len(st.execution.trace.sim_time):
+        tr = st.execution.trace
+        tcp_t, tcp_p = np.asarray(tr.sim_time), np.asarray(tr.tcp_pos)
+        robot = rec.JointMotion(
+            tcp_t,
+            (*arm, "finger_joint_left", "finger_joint_right"),
+            np.column_stack([np.asarray(tr.q), np.asarray(tr.fingers)]),
+        )
+    elif st.q_start is not None:
+        # Nothing executed: the robot standing at the IK answer for the start pose.
+        robot = rec.JointMotion(np.zeros(1), arm, np.asarray(st.q_start, dtype=float)[None, :])
     demos_approach = tuple(np.asarray(d.position) for d in st.demos.approach) if st.demos else ()
     demos_twist = tuple(np.asarray(d.position) for d in st.demos.twist) if st.demos else ()
     candidates: tuple[Any, ...] = ()
@@ -475,7 +692,10 @@ def _recording_data(st: _State) -> Any:
         verdict_md=rep.verdict_markdown(st.report),
         provenance_md=rep.provenance_markdown(st.report),
         robot=robot,
-        bodies=_geometry_parts(st.world_geometry),
+        bodies=_geometry_parts(st),
+        tcp_t=tcp_t,
+        tcp_positions=tcp_p,
+        series=_series(st),
         demos_approach=demos_approach,
         demos_twist=demos_twist,
         gmr=gmr,
@@ -513,20 +733,23 @@ def run_scenario(
 
     from lab.sim.ik import IKSolver
 
-    with IKSolver() as ik:
+    with IKSolver() as ik, _physics(gui) as client:
+        world = None
         with stages.run("demonstrate"):
             _demonstrate(st, demos, demos_source)
         with stages.run("learn"):
             _learn(st)
+        with stages.run("world", timing="execute"):
+            world = _build_world(st, client)
         with stages.run("check"):
             _reachability(st, ik)
-            raise StageMissing("lab.check: check_candidates/select are not wired yet")
-        with stages.run("world", timing="execute"):
-            _execute_world(st, gui)
+            _check(st, ik)
         with stages.run("execute"):
-            raise StageMissing("lab.execute: execute is not wired yet")
+            if world is None:
+                raise StageMissing("no world (the world stage did not run)")
+            _execute(st, world, ik)
         with stages.run("verdict", timing="execute"):
-            raise StageMissing("lab.verdict: judge needs an execution")
+            _verdict(st)
 
     out = Path(out_dir) if out_dir is not None else None
     rrd_path: Path | None = None
@@ -542,7 +765,10 @@ def run_scenario(
                 st.report["recording"] = rrd_path.name
     st.timings["total"] = time.perf_counter() - t_total
     st.report["timings_s"] = {k: st.timings.get(k, 0.0) for k in rep.TIMING_KEYS}
+    if "execute_phases" in st.timings:
+        st.report["timings_s"]["execute_phases"] = st.timings["execute_phases"]
+    report = rep.to_jsonable(st.report)  # what is returned is exactly what the file holds
     json_path = None
     if out is not None:
-        json_path = rep.write_json_atomic(out / f"{scenario.name}.json", st.report)
-    return RunOutcome(scenario.name, st.report, json_path, rrd_path)
+        json_path = rep.write_json_atomic(out / f"{scenario.name}.json", report)
+    return RunOutcome(scenario.name, report, json_path, rrd_path)

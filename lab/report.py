@@ -31,7 +31,7 @@ from lab.scenario import Scenario
 
 SCHEMA = "screwlab.report/1"
 #: Stage names in pipeline order (``stages`` in the report says which ran and why not).
-STAGES = ("demonstrate", "learn", "check", "world", "execute", "verdict", "record")
+STAGES = ("demonstrate", "learn", "world", "check", "execute", "verdict", "record")
 #: ``timings_s`` keys (DESIGN.md section 8); the world build counts under ``execute``, the
 #: start/pre-grasp IK reachability under ``check``.
 TIMING_KEYS = ("total", "demonstrate", "learn", "check", "execute", "record")

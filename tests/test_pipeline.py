@@ -197,7 +197,7 @@ def test_no_record_writes_no_recording(tmp_path: Path, monkeypatch: pytest.Monke
     def missing(*_a: object, **_k: object) -> None:
         raise pl.StageMissing("not landed (test)")
 
-    for name in ("_demonstrate", "_learn", "_execute_world"):
+    for name in ("_demonstrate", "_learn", "_build_world"):
         monkeypatch.setattr(pl, name, missing)
     out = pl.run_scenario(load_scenario(BOLT), out_dir=tmp_path, record=False)
     assert out.rrd_path is None
