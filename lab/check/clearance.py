@@ -77,6 +77,8 @@ def segment_distance(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndar
         np.where(t > 1.0, np.clip((b - c) / safe_a, 0.0, 1.0), s),
     )
     t = np.clip(t, 0.0, 1.0)
+    # Degenerate cases: second segment a point (t = 0), first a point (s = 0), both points.
+    s = np.where(e <= eps, np.clip(-c / safe_a, 0.0, 1.0), s)
     s = np.where(a > eps, s, 0.0)
     t = np.where((a <= eps) & (e > eps), np.clip(f / safe_e, 0.0, 1.0), t)
     diff = p1 + s[..., None] * d1 - (p2 + t[..., None] * d2)

@@ -72,10 +72,17 @@ def as_body(item: Any) -> Body:
             f"static body {item!r} needs name, shape, size and T_base (4x4 pose in the base frame)"
         )
     T = np.asarray(T, dtype=float)
+    if str(shape) in ("convex", "mesh"):
+        verts, faces = get("vertices"), get("faces")
+        if verts is None or faces is None:
+            raise ValueError(f"static body {name!r}: a {shape} needs vertices and faces")
+        prim = Primitive(str(shape), vertices=np.asarray(verts), faces=np.asarray(faces))
     if T.shape != (4, 4) or not np.allclose(T[:3, :3].T @ T[:3, :3], np.eye(3), atol=1e-6):
         raise ValueError(f"static body {name!r}: T_base must be a 4x4 rigid transform")
-    size = (float(size),) if np.isscalar(size) else tuple(float(s) for s in size)
-    return Body(name=str(name), primitive=Primitive(str(shape), size), T_parent_body=T)
+    if str(shape) not in ("convex", "mesh"):
+        size = (float(size),) if np.isscalar(size) else tuple(float(s) for s in size)
+        prim = Primitive(str(shape), size)
+    return Body(name=str(name), primitive=prim, T_parent_body=T)
 
 
 def _surface_points(semi_axes: np.ndarray, exponents: np.ndarray, grid: int) -> np.ndarray:
@@ -187,8 +194,12 @@ def build_scene(
     """The checker's scene: every scenario obstacle, then the extra static bodies."""
     bodies = [obstacle_body(o, superquadric) for o in scenario.obstacles]
     kinds = ["obstacle"] * len(bodies)
+    copies = {f"obstacle:{o.name}" for o in scenario.obstacles}
     for item in static_bodies:
-        bodies.append(as_body(item))
+        body = as_body(item)
+        if body.name in copies:  # lab.sim.world lists the scenario's obstacles too
+            continue
+        bodies.append(body)
         kinds.append("static")
     names = [b.name for b in bodies]
     if len(set(names)) != len(names):
