@@ -290,7 +290,9 @@ def _validate_arrays(
     dt = np.diff(t)
     if (dt <= 0).any():
         i = int(np.argmax(dt <= 0)) + 1
-        raise DemoFileError(path, row(i), f"time not increasing ({t[i - 1]!r} s then {t[i]!r} s)")
+        raise DemoFileError(
+            path, row(i), f"time not increasing ({float(t[i - 1])!r} s then {float(t[i])!r} s)"
+        )
     off = np.abs(dt - period) > PERIOD_TOLERANCE * period
     if off.any():
         i = int(np.argmax(off)) + 1
