@@ -21,6 +21,7 @@ grip force. Phases (``lab.exec.figures.PHASES``):
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -112,6 +113,10 @@ class Execution:
     wall_s: dict[str, float] = field(default_factory=dict)
     steps: dict[str, int] = field(default_factory=dict)
     solver_iterations: dict[str, int] = field(default_factory=dict)
+    physics_wall_s: dict[str, float] = field(default_factory=dict)
+    bare_wall_s: dict[str, float] = field(default_factory=dict)
+    replay_wall_s: dict[str, float] = field(default_factory=dict)
+    plan_wall_s: float = 0.0
 
 
 # ---------------------------------------------------------------------------------------------
@@ -210,9 +215,9 @@ def _axis_path(
 
 def _follow(run: Runner, path: JointPath, hold_s: float = 0.0) -> None:
     n = math.ceil((path.duration + hold_s) / run.dt)
+    Q, V = path.dense(run.dt, n)
     for i in range(n):
-        q, v = path.sample((i + 1) * run.dt)
-        run.command_arm(q, v)
+        run.command_arm(Q[i], V[i])
         run.step()
 
 
@@ -264,24 +269,31 @@ def execute(
     *,
     ik: IKSolver | None = None,
     sample_every: int = 8,
+    bench: bool = False,
 ) -> Execution:
     """Run the plan in ``world`` (freshly built for ``scenario``) and measure what happened.
 
-    ``ik`` is a shadow-client IK service (one is made and closed here if not given). A twist
+    ``ik`` is a shadow-client IK service (one is made and closed here if not given);
+    ``bench=True`` also times a bare ``stepSimulation`` loop per phase (bench/execute.py). A twist
     the plan-time A7 check rejects is not executed: the figures carry the reasons
     (``executed=False``) and the verdict fails, as an infeasible plan should (DESIGN.md 3).
     """
     own_ik = ik is None
     ik = ik if ik is not None else IKSolver()
     try:
-        return _execute(scenario, world, plan, ik, sample_every)
+        return _execute(scenario, world, plan, ik, sample_every, bench)
     finally:
         if own_ik:
             ik.close()
 
 
 def _execute(
-    scenario: Scenario, world: World, plan: ExecutionPlan, ik: IKSolver, sample_every: int
+    scenario: Scenario,
+    world: World,
+    plan: ExecutionPlan,
+    ik: IKSolver,
+    sample_every: int,
+    bench: bool,
 ) -> Execution:
     r = world.robot
     q_path = np.asarray(plan.approach_q, dtype=float)
@@ -293,11 +305,13 @@ def _execute(
         profile = TwistProfile(
             profile.t * rate / limit, profile.angle, profile.off_axis_m, profile.tilt_rad
         )
+    wall0 = time.perf_counter()
     theta0 = world.object_angle()
     twist_plan, kin = plan_twist(
         scenario, ik, profile, q_path[-1], object_angle=theta0, allow_regrasp=plan.allow_regrasp
     )
     plan_failures = list(twist_plan.reasons)
+    plan_wall = time.perf_counter() - wall0
     if scenario.object.kind == "faucet":
         stop = scenario.object.end_stop_deg
         if abs(math.degrees(profile.total)) > stop:
@@ -312,7 +326,7 @@ def _execute(
     for j in r.fingers:
         pb.resetJointState(r.body, j, half_open, 0.0, physicsClientId=world.client)
     world.set_solver_iterations(FREE_SOLVER_ITERATIONS)
-    run = Runner(world, sample_every=sample_every)
+    run = Runner(world, sample_every=sample_every, bench=bench)
     iters: dict[str, int] = {}
     run.command_fingers_position(half_open, r.finger_force, FINGER_OPEN_SPEED_M_S)
     y0, _ = r.tcp_pose()
@@ -425,6 +439,10 @@ def _execute(
         wall_s=dict(run.phase_wall),
         steps=dict(run.phase_steps),
         solver_iterations=iters,
+        physics_wall_s=dict(run.physics_wall),
+        bare_wall_s=dict(run.bare_wall),
+        replay_wall_s=dict(run.replay_wall),
+        plan_wall_s=plan_wall,
     )
 
 

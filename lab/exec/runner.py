@@ -75,7 +75,17 @@ class Runner:
     phase_time: dict[str, float] = field(default_factory=dict)
     phase_wall: dict[str, float] = field(default_factory=dict)
     phase_steps: dict[str, int] = field(default_factory=dict)
+    #: Wall time inside ``World.step`` per phase, and (``bench=True``) of a bare
+    #: ``stepSimulation`` loop of the same steps from the phase's start state.
+    physics_wall: dict[str, float] = field(default_factory=dict)
+    bare_wall: dict[str, float] = field(default_factory=dict)
+    bench: bool = False
+    replay_wall: dict[str, float] = field(default_factory=dict)
+    _log: list = field(default_factory=list)
     _k: int = 0
+    _physics: float = 0.0
+    _nbuf: int = 0
+    _buf: np.ndarray = field(default_factory=lambda: np.empty((512, 21)))
     _rows: dict[str, list] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -97,6 +107,21 @@ class Runner:
     # -- commands -----------------------------------------------------------------------------
     def command_arm(self, q: np.ndarray, v: np.ndarray) -> None:
         """Position motors at the data-sheet torque limits, with velocity feed-forward."""
+        if self.bench:
+            self._log.append((self.world.steps, "arm", (q.copy(), v.copy())))
+        pb.setJointMotorControlArray(
+            self.r.body,
+            self.r.arm,
+            pb.POSITION_CONTROL,
+            targetPositions=q.tolist(),
+            targetVelocities=v.tolist(),
+            forces=self.forces,
+            positionGains=self.kp,
+            velocityGains=self.kd,
+            physicsClientId=self.c,
+        )
+
+    def command_arm_raw(self, q: np.ndarray, v: np.ndarray) -> None:
         pb.setJointMotorControlArray(
             self.r.body,
             self.r.arm,
@@ -111,6 +136,8 @@ class Runner:
 
     def command_fingers_velocity(self, v: float, force: float) -> None:
         """Both fingers (URDF ``<mimic>`` is ignored): velocity motor capped at ``force`` N."""
+        if self.bench:
+            self._log.append((self.world.steps, "fv", (v, force)))
         pb.setJointMotorControlArray(
             self.r.body,
             self.r.fingers,
@@ -122,6 +149,8 @@ class Runner:
 
     def command_fingers_position(self, q: float, force: float, speed: float) -> None:
         """Both fingers to opening ``q`` m each, at most ``speed`` m/s (the 2F-85 range)."""
+        if self.bench:
+            self._log.append((self.world.steps, "fp", (q, force, speed)))
         for j in self.r.fingers:
             pb.setJointMotorControl2(
                 self.r.body,
@@ -141,32 +170,102 @@ class Runner:
         self._phase_t0 = self.t
         self._phase_w0 = time.perf_counter()
         self._phase_n0 = self.world.steps
+        self._physics = 0.0
+        if self.bench:
+            self._bench_q = self.r.arm_q()
+            self._bench_state = pb.saveState(physicsClientId=self.c)
+            self._bench_thread = dict(vars(self.world.thread))
+            self._log = []
+
+    def _reduce(self) -> None:
+        """Fold the per-step buffer into the peaks (speed, torque) and the joint range."""
+        b = self._buf[: self._nbuf]
+        if b.shape[0]:
+            np.maximum(self.peak_torque, np.abs(b[:, 2::3]).max(axis=0), out=self.peak_torque)
+            np.maximum(self.peak_speed, np.abs(b[:, 1::3]).max(axis=0), out=self.peak_speed)
+            np.minimum(self.q_min, b[:, 0::3].min(axis=0), out=self.q_min)
+            np.maximum(self.q_max, b[:, 0::3].max(axis=0), out=self.q_max)
+        self._nbuf = 0
 
     def _close_phase(self) -> None:
         if hasattr(self, "_phase_t0"):
             p = self.phase
             self.phase_time[p] = self.phase_time.get(p, 0.0) + self.t - self._phase_t0
             self.phase_wall[p] = self.phase_wall.get(p, 0.0) + time.perf_counter() - self._phase_w0
-            self.phase_steps[p] = self.phase_steps.get(p, 0) + self.world.steps - self._phase_n0
+            n = self.world.steps - self._phase_n0
+            self.phase_steps[p] = self.phase_steps.get(p, 0) + n
+            self.physics_wall[p] = self.physics_wall.get(p, 0.0) + self._physics
+            if self.bench:
+                self.bare_wall[p] = self.bare_wall.get(p, 0.0) + self._bare_loop(n)
+
+    def _bare_loop(self, n: int) -> float:
+        """Bench only: time ``n`` steps of the phase twice from its start state, then go on.
+
+        Bare: ``stepSimulation`` alone, arm held (contacts settle and the solver may stop
+        early, so this is a lower bound). Replay (``replay_wall``): the same motor commands
+        replayed from a list, ``World.step`` (thread coupling + ``stepSimulation``) and nothing
+        else, i.e. the same motion without our control and measurement code.
+        """
+        end = pb.saveState(physicsClientId=self.c)
+        thread = self.world.thread
+        saved = dict(vars(thread))
+        pb.restoreState(self._bench_state, physicsClientId=self.c)
+        self.command_arm_raw(self._bench_q, np.zeros(7))
+        t0 = time.perf_counter()
+        for _ in range(n):
+            pb.stepSimulation(physicsClientId=self.c)
+        bare = time.perf_counter() - t0
+        pb.restoreState(self._bench_state, physicsClientId=self.c)
+        vars(thread).update(self._bench_thread)
+        log = self._log
+        self._log = []
+        events: dict[int, list] = {}
+        for k, kind, args in log:
+            events.setdefault(k - self._phase_n0, []).append((kind, args))
+        self.bench = False
+        t0 = time.perf_counter()
+        for i in range(n):
+            for kind, args in events.get(i, ()):
+                if kind == "arm":
+                    self.command_arm_raw(*args)
+                elif kind == "fv":
+                    self.command_fingers_velocity(*args)
+                else:
+                    self.command_fingers_position(*args)
+            thread.update()
+            pb.stepSimulation(physicsClientId=self.c)
+        replay = time.perf_counter() - t0
+        self.bench = True
+        vars(thread).update(saved)
+        pb.restoreState(end, physicsClientId=self.c)
+        pb.removeState(end, physicsClientId=self.c)
+        pb.removeState(self._bench_state, physicsClientId=self.c)
+        p = self.phase
+        self.replay_wall[p] = self.replay_wall.get(p, 0.0) + replay
+        return bare
 
     def finish(self) -> None:
+        self._reduce()
         self._close_phase()
         del self._phase_t0
 
     def step(self) -> tuple[np.ndarray, np.ndarray]:
-        """One physics step; returns the arm's measured q and qdot (7,)."""
+        """One physics step; returns the arm's measured q and qdot (7,) (views, valid one step)."""
+        t0 = time.perf_counter()
         self.world.step()
+        self._physics += time.perf_counter() - t0
         self.t += self.dt
         states = pb.getJointStates(self.r.body, self.r.arm, physicsClientId=self.c)
-        q = np.array([s[0] for s in states])
-        v = np.array([s[1] for s in states])
-        tau = np.array([s[3] for s in states])
-        np.maximum(self.peak_torque, np.abs(tau), out=self.peak_torque)
-        np.maximum(self.peak_speed, np.abs(v), out=self.peak_speed)
-        np.minimum(self.q_min, q, out=self.q_min)
-        np.maximum(self.q_max, q, out=self.q_max)
+        # Every step into a buffer (one numpy assignment); peaks are reduced per block.
+        row = self._buf[self._nbuf]
+        row[:] = [x for s in states for x in (s[0], s[1], s[3])]
+        self._nbuf += 1
+        if self._nbuf == self._buf.shape[0]:
+            self._reduce()
+        q, v = row[0::3], row[1::3]
         self._k += 1
         if self._k % self.sample_every == 0:
+            tau = row[2::3]
             self.sample(q, tau)
             if self.grip is not None:
                 self.refresh_pad_contacts()
@@ -257,14 +356,14 @@ class Runner:
         if self.grip is not None or self.phase in ("close", "regrip"):
             grip = 0.5 * sum(self.pad_forces())
         rows["sim_time"].append(self.t)
-        rows["q"].append(q)
+        rows["q"].append(q.copy())
         rows["fingers"].append((fingers[0][0], fingers[1][0]))
         rows["tcp_pos"].append(pos)
         rows["tcp_xyzw"].append(xyzw)
         rows["object_angle"].append(angle)
         rows["object_advance"].append(w.object_advance() - self.adv_start)
         rows["slip"].append(slip)
-        rows["joint_torque"].append(tau)
+        rows["joint_torque"].append(tau.copy())
         rows["grip_force"].append(grip)
         rows["clearance"].append(near)
         rows["phase"].append(PHASES.index(self.phase))

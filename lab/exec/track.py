@@ -39,6 +39,21 @@ class JointPath:
         v = (q[i + 1] - q[i]) / dt
         return q[i] + s * (q[i + 1] - q[i]), v
 
+    def dense(self, dt: float, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """Targets at ``dt, 2 dt, ..., n dt``: positions ``(n,7)`` rad, velocities ``(n,7)`` rad/s.
+
+        Vectorised once per move, so the per-step control cost is an index, not a search.
+        """
+        t, q = self.t, self.q
+        times = np.minimum(dt * np.arange(1, n + 1), t[-1])
+        i = np.clip(np.searchsorted(t, times, side="right") - 1, 0, t.size - 2)
+        span = t[i + 1] - t[i]
+        s = ((times - t[i]) / span)[:, None]
+        pos = q[i] + s * (q[i + 1] - q[i])
+        vel = (q[i + 1] - q[i]) / span[:, None]
+        vel[dt * np.arange(1, n + 1) >= t[-1]] = 0.0
+        return pos, vel
+
 
 def peak_speed(t: np.ndarray, q: np.ndarray) -> np.ndarray:
     """Per-joint peak of the finite-difference speed ``(7,)`` rad/s."""

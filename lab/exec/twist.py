@@ -139,9 +139,11 @@ class AxisKinematics:
 
     def q(self, h: float, psi: float) -> np.ndarray:
         """Arm joints (7,) rad for the TCP at height ``h`` m and yaw ``psi`` rad (unwrapped)."""
+        hs = self.h
+        i = min(max(int(np.searchsorted(hs, h)) - 1, 0), hs.size - 2)
+        w = min(max((h - hs[i]) / (hs[i + 1] - hs[i]), 0.0), 1.0)
         out = np.empty(7)
-        for j in range(6):
-            out[j] = np.interp(h, self.h, self.q16[:, j])
+        out[:6] = self.q16[i] + w * (self.q16[i + 1] - self.q16[i])
         out[6] = self.q7_ref - (psi - self.psi_ref)
         return out
 
