@@ -1,0 +1,109 @@
+"""check_candidates end to end on stand-in candidates (duck-typed lab.learn Candidate)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from lab.check import check_candidates, select
+from lab.paths import SCENARIO_DIR
+from lab.scenario import Obstacle, load_scenario
+
+
+@dataclass(frozen=True)
+class StandIn:
+    """A duck-typed stand-in for lab.learn.approach.Candidate (only what the checker reads)."""
+
+    method: str
+    t: np.ndarray
+    Y: np.ndarray
+    error_m: float = 0.0
+    max_error_m: float = 0.0
+    end_error_pct: float = 0.0
+
+
+def straight(p0: np.ndarray, p1: np.ndarray, duration: float, n: int = 400) -> tuple:
+    """A minimum-jerk straight line from p0 to p1: t (n,) s, Y (n, 3) m."""
+    t = np.linspace(0.0, duration, n)
+    s = t / duration
+    mj = 10 * s**3 - 15 * s**4 + 6 * s**5
+    return t, p0 + mj[:, None] * (p1 - p0)
+
+
+def _down(scenario) -> np.ndarray:
+    return Rotation.from_matrix(scenario.T_base_start()[:3, :3]).as_quat()
+
+
+def _detour(scenario, lift: float, duration: float = 4.5, name: str = "detour") -> StandIn:
+    p0, p1 = scenario.T_base_start()[:3, 3], scenario.T_base_pregrasp()[:3, 3]
+    t, Y = straight(p0, p1, duration)
+    s = (Y - p0) @ (p1 - p0) / np.dot(p1 - p0, p1 - p0)
+    Y = Y.copy()
+    Y[:, 2] += lift * np.sin(np.pi * s)
+    return StandIn(name, t, Y, error_m=lift / 2, max_error_m=lift)
+
+
+def test_straight_path_through_the_lamp_is_flagged_and_a_detour_selected(faucet, ik) -> None:
+    cands = {"none": _detour(faucet, 0.0, name="none"), "high": _detour(faucet, 0.12, name="high")}
+    checks = check_candidates(faucet, cands, _down(faucet), ik)
+    none, high = checks["none"], checks["high"]
+    assert not none.collision_free and not none.feasible
+    assert none.min_clearance_obstacle == "lamp" and none.min_clearance_m < 0.0
+    assert any("obstacle 'lamp'" in r for r in none.reasons)
+    assert high.feasible, high.reasons
+    assert high.min_clearance_m >= faucet.checks.clearance_margin_m
+    assert high.reachable and high.ik_max_residual_m < faucet.checks.ik_tolerance_m
+    assert high.q.shape == (faucet.checks.waypoints, 7) and high.t.shape == (200,)
+    sel = select(checks)
+    assert sel.method == "high" and sel.ties == []
+
+
+def test_an_obstacle_on_every_route_gives_no_feasible_candidate(faucet, ik) -> None:
+    pre = faucet.T_base_pregrasp()[:3, 3]
+    wall = Obstacle(
+        name="wall", shape="ellipsoid", position_m=(pre[0], pre[1], pre[2] + 0.05),
+        semi_axes_m=(0.2, 0.2, 0.12),
+    )  # fmt: skip
+    blocked = faucet.model_copy(update={"obstacles": (wall,)})
+    cands = {m: _detour(blocked, lift, name=m) for m, lift in [("none", 0.0), ("high", 0.15)]}
+    checks = check_candidates(blocked, cands, _down(blocked), ik)
+    assert not any(c.feasible for c in checks.values())
+    sel = select(checks)
+    assert sel.method is None
+    assert sel.reasons[0] == "no feasible candidate"
+    assert all("obstacle 'wall'" in r for r in sel.reasons[1:])
+
+
+def test_geometrically_feasible_but_too_fast_says_so(ik) -> None:
+    sc = load_scenario(SCENARIO_DIR / "bolt_m20_nylon.yaml")
+    cands = {"none": _detour(sc, 0.0, duration=0.25, name="none")}
+    (chk,) = check_candidates(sc, cands, _down(sc), ik).values()
+    assert chk.collision_free and chk.within_limits and chk.reachable
+    assert not chk.within_speed_limits and not chk.feasible and chk.peak_speed_ratio > 1.0
+    assert any(r.startswith("geometrically feasible but too fast") for r in chk.reasons)
+    assert any("°/s exceeds" in r for r in chk.reasons)
+
+
+def test_orientations_per_method_q_start_and_a_held_object(faucet, ik) -> None:
+    cand = _detour(faucet, 0.12, name="high")
+    n = len(cand.t)
+    quats = {"high": np.tile(_down(faucet), (n, 1))}
+    first = check_candidates(faucet, {"high": cand}, quats, ik)["high"]
+    again = check_candidates(faucet, {"high": cand}, quats, ik, q_start=first.q[0])["high"]
+    assert np.allclose(again.q, first.q, atol=1e-6)  # same branch from the same start
+    held = {"name": "tab", "shape": "box", "size": (0.04, 0.014, 0.03), "T_tcp_object": np.eye(4)}
+    carried = check_candidates(faucet, {"high": cand}, quats, ik, held_object=held)["high"]
+    assert carried.min_clearance_m <= first.min_clearance_m + 1e-12
+
+
+@pytest.mark.parametrize(
+    "orientations",
+    [np.zeros(4), np.ones((3, 3)), {"other": np.array([1.0, 0, 0, 0])}],
+    ids=["zero_quaternion", "wrong_shape", "missing_method"],
+)
+def test_bad_orientations_are_rejected(faucet, ik, orientations) -> None:
+    with pytest.raises((ValueError, KeyError)):
+        check_candidates(faucet, {"none": _detour(faucet, 0.0, name="none")}, orientations, ik)
