@@ -19,8 +19,13 @@ def test_progress_monotone_zero_to_one(kind, hes):
     assert p.s[0] == 0.0 and p.s[-1] == pytest.approx(1.0, abs=1e-12)
     assert np.all(np.diff(p.s) >= 0)
     assert len(p.hesitation_times_s) == hes[0]
-    for c in p.hesitation_times_s:  # the hand nearly stops there
-        assert p.speed[np.argmin(np.abs(T - c))] < 0.3 * np.median(p.speed)
+    # The hand nearly stops at a hesitation: against the same profile without hesitations
+    # (same draws for the speed variation), the speed drops to at most 15 % there.
+    p0 = noise.progress_profile(np.random.default_rng(1), T, kind, 0.6, (0, 0))
+    ratio = p.speed[1:-1] / p0.speed[1:-1]
+    far = ratio[np.argmin(np.abs(T[1:-1] - 0.5))]  # before any hesitation: normalisation only
+    for c in p.hesitation_times_s:
+        assert ratio[np.argmin(np.abs(T[1:-1] - c))] <= 0.15 * far + 1e-12
 
 
 def test_route_deviation_zero_at_ends():
