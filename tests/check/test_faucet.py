@@ -1,0 +1,80 @@
+"""faucet_obstacle: the six planned candidates through the checker (lab.learn.plan_candidates).
+
+The DMP is fitted on a minimum-jerk straight demonstration from the start to the teaching
+pre-grasp (the taught copy is shifted by ``teach_offset_m``) and generalised to the real one.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from lab.check import check_candidates, select
+from lab.learn.approach import plan_candidates
+from lab.learn.dmp import DMP
+from lab.learn.potentials import METHODS, Superquadric
+
+
+@pytest.fixture(scope="module")
+def faucet_checks(faucet, ik):
+    sc = faucet
+    T0, Tg = sc.T_base_start(), sc.T_base_pregrasp()
+    t = np.arange(0.0, 4.5 + 1e-9, sc.demonstrator.sample_period_s)
+    s = t / t[-1]
+    mj = 10 * s**3 - 15 * s**4 + 6 * s**5
+    taught = Tg[:3, 3] + np.asarray(sc.demonstrator.teach_offset_m)
+    Y = T0[:3, 3] + mj[:, None] * (taught - T0[:3, 3])
+    cfg = sc.learner.dmp
+    dmp = DMP(n_basis=cfg.n_basis, K=cfg.K, alpha_x=cfg.alpha_x, form=cfg.form).fit(t, Y)
+    obstacles = [
+        Superquadric(
+            center=np.asarray(o.position_m),
+            semi_axes=np.asarray(o.semi_axes_m),
+            exponents=np.asarray(o.exponents),
+            rotation=o.matrix()[:3, :3],
+        )
+        for o in sc.obstacles
+    ]
+    cands = plan_candidates(
+        dmp, T0[:3, 3], Tg[:3, 3], obstacles, sc.learner.potentials.as_dicts(), 0.002
+    )
+    quat = Rotation.from_matrix(T0[:3, :3]).as_quat()
+    return cands, check_candidates(sc, cands, quat, ik)
+
+
+def test_all_six_candidates_are_reported(faucet_checks) -> None:
+    cands, checks = faucet_checks
+    assert list(checks) == list(METHODS)
+    for m, c in checks.items():
+        assert c.method == m and c.error_m == cands[m].error_m
+        assert c.min_clearance_m is not None and c.min_clearance_link is not None
+        assert c.feasible == (not c.reasons)
+
+
+def test_plain_dmp_is_flagged_as_colliding_with_the_lamp(faucet_checks) -> None:
+    _, checks = faucet_checks
+    none = checks["none"]
+    assert not none.collision_free and not none.feasible
+    assert none.min_clearance_obstacle == "lamp" and none.min_clearance_m < 0.0
+
+
+def test_selection_is_the_feasible_candidate_with_the_smallest_error(faucet_checks) -> None:
+    _, checks = faucet_checks
+    sel = select(checks)
+    feasible = {m: c.error_m for m, c in checks.items() if c.feasible}
+    if feasible:
+        assert sel.method == min(feasible, key=feasible.get)
+    else:  # the fields keep only the TCP point off the lamp, not the gripper (see report)
+        assert sel.method is None and sel.reasons[0] == "no feasible candidate"
+        assert len(sel.reasons) == 1 + len(METHODS)
+
+
+def test_fields_that_keep_the_tcp_outside_still_let_the_gripper_hit(faucet_checks) -> None:
+    """A real finding: C > 0 along the TCP path is not clearance for the arm."""
+    cands, checks = faucet_checks
+    tcp_clear = [m for m, c in cands.items() if c.min_C > 0]
+    assert tcp_clear, "expected some field to keep the TCP point outside the lamp"
+    for m in tcp_clear:
+        c = checks[m]
+        assert c.min_clearance_link in ("gripper_base", "finger_left", "finger_right", "link_7")
