@@ -1,0 +1,169 @@
+"""End-to-end benchmark: every scenario through the whole pipeline, figures as JSON on stdout.
+
+    .venv/bin/python bench/run_all.py [--jobs N] [--scenarios FILE ...] [--out FILE]
+
+Two measurements (BLAS/OpenMP pinned to one thread per process, DESIGN.md section 6; wall
+times on a shared machine move with its load, so ``load_average`` is reported too):
+
+1. ``with_recording``: all scenarios as ``lab run --jobs N`` would run them (N spawn processes,
+   reports and recordings written): wall time of the whole set, and per scenario the wall time
+   per stage and the real-time factor of the physics (simulated seconds per wall second while
+   executing, world build excluded).
+2. ``recording_overhead``: in one worker process per scenario, the same run without and then
+   with recording; overhead = (with - without) / without of the whole run, and the recording
+   stage relative to the execution. The two reports must agree (timings aside), which checks
+   determinism on the way.
+
+Targets (issue 7): all scenarios under 60 s with recording on this 2-core machine; recording
+overhead under 25 %.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing as mp
+import os
+import sys
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+REPO = Path(__file__).resolve().parents[1]
+TARGET_TOTAL_S = 60.0
+TARGET_OVERHEAD = 0.25
+
+
+def _init() -> None:
+    """One BLAS thread; import every stage up front so no run pays another's imports.
+
+    ``lab.record`` (rerun) is left out on purpose: importing it is part of what recording costs.
+    """
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(1)
+    import lab.check
+    import lab.demo.demonstrator
+    import lab.execute
+    import lab.learn
+    import lab.pipeline
+    import lab.sim.world
+    import lab.verdict  # noqa: F401
+
+
+def _run(file: str, out: str, record: bool) -> dict[str, Any]:
+    from lab.pipeline import run_scenario
+    from lab.scenario import load_scenario
+
+    sc = load_scenario(file)
+    t0 = time.perf_counter()
+    outcome = run_scenario(sc, scenario_file=file, out_dir=out, record=record)
+    wall = time.perf_counter() - t0
+    return {"wall_s": wall, "report": outcome.report}
+
+
+def _pair(file: str, out: str) -> dict[str, Any]:
+    """The same scenario with, then without recording, in this one process.
+
+    The recorded run goes first, so any first-run cost left in the process (caches, the
+    rerun import) counts against recording: the overhead is, if anything, overstated.
+    """
+    from lab.report import without_timings
+
+    b = _run(file, str(Path(out) / "with"), record=True)
+    a = _run(file, str(Path(out) / "without"), record=False)
+    ra, rb = without_timings(a["report"]), without_timings(b["report"])
+    for r in (ra, rb):
+        r.pop("recording")
+        r["stages"].pop("record")
+    return {
+        "without_s": a["wall_s"],
+        "with_s": b["wall_s"],
+        "record_stage_s": b["report"]["timings_s"]["record"],
+        "record_share": b["report"]["timings_s"]["record"] / b["report"]["timings_s"]["total"],
+        "execute_stage_s": b["report"]["timings_s"]["execute"],
+        "same_report": ra == rb,
+    }
+
+
+def _rtf(report: dict[str, Any]) -> float | None:
+    ex = report.get("execution") or {}
+    phases = report["timings_s"].get("execute_phases") or {}
+    stepping = sum(phases.values())
+    if not ex.get("sim_time_s") or stepping <= 0:
+        return None
+    return ex["sim_time_s"] / stepping
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    p.add_argument("--scenarios", nargs="*", type=Path, default=None)
+    p.add_argument("--out", type=Path, default=None, help="also write the JSON here")
+    args = p.parse_args(argv)
+    files = [str(f) for f in (args.scenarios or sorted((REPO / "scenarios").glob("*.yaml")))]
+    ctx = mp.get_context("spawn")
+    result: dict[str, Any] = {
+        "jobs": args.jobs,
+        "cpus": os.cpu_count(),
+        "load_average_before": os.getloadavg(),
+        "scenarios": {},
+    }
+    with tempfile.TemporaryDirectory(prefix="screwlab_bench_") as tmp:
+        with ProcessPoolExecutor(args.jobs, mp_context=ctx, initializer=_init) as pool:
+            t0 = time.perf_counter()
+            runs = list(pool.map(_run, files, [f"{tmp}/rec"] * len(files), [True] * len(files)))
+            total = time.perf_counter() - t0
+        with ProcessPoolExecutor(args.jobs, mp_context=ctx, initializer=_init) as pool:
+            pairs = list(pool.map(_pair, files, [f"{tmp}/pair/{i}" for i in range(len(files))]))
+    for run, pair in zip(runs, pairs, strict=True):
+        r = run["report"]
+        ex = r.get("execution") or {}
+        result["scenarios"][r["scenario"]] = {
+            "passed": r["passed"],
+            "wall_s": run["wall_s"],
+            "stages_s": {k: v for k, v in r["timings_s"].items() if k != "execute_phases"},
+            "execute_phases_s": r["timings_s"].get("execute_phases"),
+            "sim_time_s": ex.get("sim_time_s"),
+            "physics_steps": sum((ex.get("steps") or {}).values()) or None,
+            "real_time_factor": _rtf(r),
+            "recording": {
+                **pair,
+                "overhead": (pair["with_s"] - pair["without_s"]) / pair["without_s"],
+                "record_vs_execute": pair["record_stage_s"] / pair["execute_stage_s"]
+                if pair["execute_stage_s"] > 0
+                else None,
+            },
+        }
+    sc = result["scenarios"].values()
+    with_s = sum(s["recording"]["with_s"] for s in sc)
+    without_s = sum(s["recording"]["without_s"] for s in sc)
+    overhead = (with_s - without_s) / without_s
+    result["with_recording"] = {
+        "wall_s": total,
+        "target_s": TARGET_TOTAL_S,
+        "meets_target": total < TARGET_TOTAL_S,
+    }
+    record_s = sum(s["recording"]["record_stage_s"] for s in sc)
+    result["recording_overhead"] = {
+        "with_s": with_s,
+        "without_s": without_s,
+        "overhead": overhead,
+        "record_stage_s": record_s,
+        "record_stage_share": record_s / with_s,
+        "target": TARGET_OVERHEAD,
+        "meets_target": overhead < TARGET_OVERHEAD,
+        "all_reports_identical_without_timings": all(s["recording"]["same_report"] for s in sc),
+    }
+    result["load_average_after"] = os.getloadavg()
+    text = json.dumps(result, indent=2)
+    print(text)
+    if args.out is not None:
+        args.out.write_text(text + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
