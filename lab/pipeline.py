@@ -237,18 +237,13 @@ def _approach_demo(demos: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]
     return t - t[0], X[:, :3], Q, outliers
 
 
-#: How far the open fingers reach sideways from the tool axis (m): finger joint at its 42.5 mm
-#: stroke, finger box centred 5 mm further out, 5 mm half thickness (urdf/iiwa7_gripper.urdf).
-TOOL_REACH_M = 0.0425 + 0.005 + 0.005
-
-
 def superquadrics(scenario: Scenario, grow_m: float = 0.0) -> list[Any]:
     """The scenario's obstacles as ``lab.learn.Superquadric`` (rotated, base frame).
 
     ``grow_m`` adds to every semi-axis. The potential fields steer the TCP, a point, while the
-    open fingers sweep up to :data:`TOOL_REACH_M` around it; the planner therefore sees each
-    obstacle grown by that reach (a configuration-space obstacle for the TCP, conservative
-    sideways). The checker and the executor measure clearance on the real shapes.
+    open gripper sweeps around it; the planner therefore sees each obstacle grown by
+    ``learner.obstacle_inflation_m`` (the tool envelope). The checker and the executor measure
+    clearance on the real shapes.
     """
     (Superquadric,) = _need("lab.learn", "Superquadric")
     return [
@@ -283,14 +278,15 @@ def _learn(st: _State) -> None:
     qdmp = QuaternionDMP(n_basis=cfg.dmp.n_basis, K=cfg.dmp.K, alpha_x=cfg.dmp.alpha_x)
     qdmp.fit(t, Q)
     T_start, T_pre = sc.T_base_start(), sc.T_base_pregrasp()
-    obstacles = superquadrics(sc, grow_m=TOOL_REACH_M)
+    grow = cfg.obstacle_inflation_m
+    obstacles = superquadrics(sc, grow_m=grow)
     st.report["approach"]["planning_obstacles"] = [
         {
             "name": o.name,
             "center_m": sq.center,
             "semi_axes_m": sq.semi_axes,
             "exponents": sq.exponents,
-            "grown_by_m": TOOL_REACH_M,
+            "grown_by_m": grow,
         }
         for o, sq in zip(sc.obstacles, obstacles, strict=True)
     ]

@@ -142,21 +142,6 @@ def test_superquadrics_grow_every_semi_axis() -> None:
     np.testing.assert_allclose(sq.semi_axes, np.asarray(sc.obstacles[0].semi_axes_m) + 0.02)
 
 
-def test_tool_reach_matches_the_urdf() -> None:
-    """TOOL_REACH_M is the open finger's outer face, read here from the URDF itself."""
-    import xml.etree.ElementTree as ET
-
-    from lab.paths import ROBOT_URDF
-
-    root = ET.parse(ROBOT_URDF).getroot()
-    joint = root.find("joint[@name='finger_joint_left']")
-    link = root.find("link[@name='finger_left']/collision")
-    stroke = float(joint.find("limit").get("upper"))
-    y_off = float(link.find("origin").get("xyz").split()[1])
-    half = float(link.find("geometry/box").get("size").split()[1]) / 2
-    assert pytest.approx(stroke + y_off + half) == pl.TOOL_REACH_M
-
-
 def _demo(t: np.ndarray, P: np.ndarray) -> SimpleNamespace:
     Q = np.tile(Rotation.from_euler("x", 180, degrees=True).as_quat(), (len(t), 1))
     rpy = np.unwrap(Rotation.from_quat(Q).as_euler("xyz"), axis=0)
