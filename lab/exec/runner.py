@@ -238,6 +238,11 @@ class Runner:
         self.bench = True
         vars(thread).update(saved)
         pb.restoreState(end, physicsClientId=self.c)
+        # Motor modes are not part of a saved state: put the turn joint back on its friction
+        # motor (an end-stop hold re-engages at the next update if the handle pushes on it).
+        if getattr(thread, "_holding", False):
+            thread._holding = False
+        thread._set_friction_motor()
         pb.removeState(end, physicsClientId=self.c)
         pb.removeState(self._bench_state, physicsClientId=self.c)
         p = self.phase
@@ -267,8 +272,6 @@ class Runner:
         if self._k % self.sample_every == 0:
             tau = row[2::3]
             self.sample(q, tau)
-            if self.grip is not None:
-                self.refresh_pad_contacts()
         return q, v
 
     # -- measurements --------------------------------------------------------------------------
@@ -297,7 +300,9 @@ class Runner:
         rotate together, so while the gripped part turns, old points keep normals that are up
         to the turned angle stale; on release such a point holds a pad shut (seen: 190 N on a
         pad that was commanded open, dragging the arm). Toggling the pair's collision filter
-        and re-running collision detection leaves only fresh points.
+        and re-running collision detection leaves only fresh points. Done before opening
+        only: refreshing while gripping leaves a one-point manifold for a step, and a box tab
+        held by form then jumps by degrees (seen on the faucet).
         """
         w = self.world
         for value in (0, 1):
