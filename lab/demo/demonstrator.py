@@ -17,7 +17,8 @@ and the robot follows it in PyBullet (its own DIRECT client, robot only, no cont
    hand target at every sample, solved by IK warm-started from the previous sample), and
    band-limited tremor, mapped into joint space at the physics rate through the Jacobian's
    pseudo-inverse (IK per sample, not per physics step).
-3. The robot tracks the hand with joint position control: a first-order lag
+3. The robot tracks the hand with joint position control, gravity compensated as in real
+   hand-guiding: a first-order lag
    (``LAG_TIME_CONSTANT_S``, the arm's hand-guiding response), the data-sheet joint speeds
    (``RobotModel.max_speed``; POSITION_CONTROL ignores URDF velocity limits, so the command is
    rate-limited here) and torque limits.
@@ -468,7 +469,9 @@ class _Rig:
 
     def __init__(self) -> None:
         self.client = pb.connect(pb.DIRECT)
-        pb.setGravity(0, 0, -9.81, physicsClientId=self.client)
+        # Hand-guiding runs with the arm's gravity compensated (the hand never carries the
+        # arm). With gravity on, PyBullet's motors at this solver setting sag by ~0.6 mm.
+        pb.setGravity(0, 0, 0, physicsClientId=self.client)
         pb.setPhysicsEngineParameter(
             numSolverIterations=SOLVER_ITERATIONS, physicsClientId=self.client
         )
