@@ -11,6 +11,7 @@ from __future__ import annotations
 import importlib.util
 import json
 
+import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
@@ -153,3 +154,68 @@ def test_same_scenario_and_seed_give_the_same_report(scenario_runs) -> None:
         x.pop("recording")
         x["stages"].pop("record")
     assert a == b
+
+
+def _columns(chunk) -> dict[str, list]:
+    """A chunk's component columns as lists (the time column is skipped: its nanosecond
+    durations do not convert to ``datetime.timedelta``)."""
+    rb = chunk.to_record_batch()
+    return {n: rb.column(n).to_pylist() for n in rb.schema.names if ":" in n}
+
+
+def _frames(path) -> tuple[dict[str, tuple], dict[str, tuple]]:
+    """Static transforms by child frame, and each joint's columns (times, T list)."""
+    from scipy.spatial.transform import Rotation
+
+    def T_of(tr, q):
+        T = np.eye(4)
+        T[:3, :3] = Rotation.from_quat(q).as_matrix()
+        T[:3, 3] = tr
+        return T
+
+    static, dynamic = {}, {}
+    for c in RrdReader(path).stream():
+        d = _columns(c)
+        if c.entity_path == "/tf_static":
+            for ch, pa, tr, q in zip(
+                d["Transform3D:child_frame"],
+                d["Transform3D:parent_frame"],
+                d["Transform3D:translation"],
+                d["Transform3D:quaternion"],
+                strict=True,
+            ):
+                static[ch[0]] = (pa[0], T_of(tr[0], q[0]))
+        elif c.entity_path.startswith("/robot/joints/") and not c.is_static:
+            child = d["Transform3D:child_frame"][0][0]
+            Ts = [
+                T_of(tr[0], q[0])
+                for tr, q in zip(
+                    d["Transform3D:translation"], d["Transform3D:quaternion"], strict=True
+                )
+            ]
+            dynamic[child] = (d["Transform3D:parent_frame"][0][0], Ts)
+    return static, dynamic
+
+
+def test_recorded_robot_reaches_the_recorded_tcp(case, scenario_runs) -> None:
+    """Two paths, one answer: the URDF chain composed from the recorded joint transforms puts
+    the TCP where the recorded TCP point is (a recording with a wrong joint fails)."""
+    sc, r = case
+    if not r["stages"]["execute"]["ran"]:
+        pytest.skip("nothing was executed")
+    path = scenario_runs.recording(sc.name)
+    static, dynamic = _frames(path)
+    tcp = None
+    for c in RrdReader(path).stream():
+        if c.entity_path == "/world/tcp/point" and not c.is_static:
+            tcp = np.array([p[0] for p in _columns(c)["Points3D:positions"]])
+    k = len(tcp)
+    for i in np.linspace(0, k - 1, 7).astype(int):
+        frame, T = "tcp", np.eye(4)
+        while frame != "iiwa_link_0":
+            parent, Tf = (
+                (dynamic[frame][0], dynamic[frame][1][i]) if frame in dynamic else static[frame]
+            )
+            T = Tf @ T
+            frame = parent
+        np.testing.assert_allclose(T[:3, 3], tcp[i], atol=1e-4, err_msg=f"sample {i}")
