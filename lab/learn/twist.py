@@ -65,7 +65,8 @@ class TwistSkill:
     cov : (L, 6, 6). n_components : K chosen by BIC. bic : {K: BIC}. outliers_removed :
     total spike samples replaced. aligned : DTW-aligned demonstrations, each (L, 6).
     stats : ``stats[measure][source]`` -> (6,), measure in peak_to_peak / variance / jerk,
-    source in raw / mean / gmr (see the module docstring). gmm : the GMM in standardised
+    source in raw / mean / gmr (see the module docstring); the smoothness of "gmr" is taken
+    after the end anchoring. gmm : the GMM in standardised
     units as a dict (``GaussianMixtureModel.to_dict``) plus ``scale_mean``/``scale_std``.
     """
 
@@ -78,6 +79,8 @@ class TwistSkill:
     aligned: list[np.ndarray]
     stats: dict[str, dict[str, np.ndarray]]
     gmm: dict = field(default_factory=dict)
+    #: (2, 6): what the end anchoring added at the start and at the end (see ``learn_twist``).
+    end_correction: np.ndarray = field(default_factory=lambda: np.zeros((2, 6)))
 
     def to_dict(self) -> dict:
         """JSON-able, versioned."""
@@ -92,6 +95,7 @@ class TwistSkill:
             "aligned": [a.tolist() for a in self.aligned],
             "stats": {m: {s: v.tolist() for s, v in d.items()} for m, d in self.stats.items()},
             "gmm": self.gmm,
+            "end_correction": self.end_correction.tolist(),
         }
 
     @classmethod
@@ -115,6 +119,7 @@ class TwistSkill:
                     for m, d in data["stats"].items()
                 },
                 gmm=dict(data.get("gmm", {})),
+                end_correction=np.asarray(data.get("end_correction", np.zeros((2, 6))), float),
             )
         except KeyError as e:
             raise ValueError(f"TwistSkill.from_dict: missing field {e.args[0]!r}") from e
@@ -131,6 +136,7 @@ def learn_twist(
     spike_window: int = 7,
     spike_sigmas: float = 5.0,
     dtw_iter: int = 2,
+    anchor_ends: bool = True,
 ) -> TwistSkill:
     """Learn a twist from demonstrations.
 
@@ -139,7 +145,13 @@ def learn_twist(
     demos : list of (n_i, 6) arrays x, y, z (m), alpha, beta, gamma (rad), sampled every dt.
     dt : sample period (s). length : common length L (default: the shortest demonstration).
     k_max : largest K of the BIC scan. rng : Generator or int seed. dtw_window : Sakoe-Chiba
-    window (samples). n_init : GMM initialisations per K.
+    window (samples). n_init : GMM initialisations per K. anchor_ends : add, per channel, the
+    straight ramp in t that makes the GMR curve start and end where the aligned demonstrations
+    do on average, where that offset exceeds 3 standard errors of their mean. GMR's locally
+    linear components carry their slope past the outermost component centres: on
+    bolt_m30_nylon the plain GMR curve turns 305.9 deg for demonstrations that all turn
+    300.0 deg. The ramp has a constant rate, so it leaves the rate-based smoothness figures
+    (peak-to-peak, variance, jerk) unchanged; its size is kept in ``TwistSkill.end_correction``.
     """
     demos = [np.asarray(d, dtype=float) for d in demos]
     if len(demos) < 1:
@@ -175,6 +187,15 @@ def learn_twist(
     mean = m_z * sd[1:] + mu[1:]
     cov = c_z * np.outer(sd[1:], sd[1:])[None]
     avg = np.mean(aligned, axis=0)
+    end_correction = np.stack([avg[0] - mean[0], avg[-1] - mean[-1]])
+    # Correct only a bias the demonstrations can tell from their own scatter (3 standard
+    # errors of the mean): elsewhere the anchor would only add the mean's noise at the ends.
+    ends = np.stack([np.stack([a[0], a[-1]]) for a in aligned])  # (N, 2, 6)
+    stderr = ends.std(axis=0) / np.sqrt(len(aligned))
+    end_correction = np.where(np.abs(end_correction) > 3.0 * stderr, end_correction, 0.0)
+    if anchor_ends:
+        s = (t / t[-1])[:, None]
+        mean = mean + (1.0 - s) * end_correction[0] + s * end_correction[1]
     raw_stats = [smoothness(a) for a in aligned]
     s_mean, s_gmr = smoothness(avg), smoothness(mean)
     stats = {
@@ -198,4 +219,5 @@ def learn_twist(
         aligned=aligned,
         stats=stats,
         gmm=gmm_d,
+        end_correction=end_correction if anchor_ends else np.zeros_like(end_correction),
     )
