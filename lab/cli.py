@@ -40,7 +40,14 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=int, default=None, help="override every scenario's seed")
     run.add_argument("--jobs", type=int, default=1, metavar="N", help="parallel processes")
     run.add_argument("--no-record", action="store_true", help="skip the Rerun recording")
-    run.add_argument("--demos", type=Path, default=None, metavar="DIR", help="demonstration files")
+    run.add_argument(
+        "--demos",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="demonstration files instead of the scripted demonstrator "
+        "(DIR/<scenario>/ when it exists, else DIR itself)",
+    )
     run.add_argument("--gui", action="store_true", help="PyBullet's window (desktop only)")
 
     sub.add_parser("list", help="list the scenarios with a one-line description")
@@ -49,6 +56,7 @@ def _parser() -> argparse.ArgumentParser:
     demos.add_argument("scenarios", nargs="+", type=Path, metavar="SCENARIO.yaml")
     demos.add_argument("--out", type=Path, required=True, metavar="DIR")
     demos.add_argument("--seed", type=int, default=None)
+    demos.add_argument("--format", choices=("csv", "npz"), default="csv")
 
     replay = sub.add_parser("replay", help="open a recording in the Rerun viewer")
     replay.add_argument("file", type=Path, metavar="FILE.rrd")
@@ -80,6 +88,12 @@ def _ensure_writable(out: Path) -> None:
         raise InputError(f"--out {out}: the directory is not writable")
 
 
+def _demos_dir(base: Path, scenario: Scenario) -> Path:
+    """``DIR/<scenario>/`` when it exists (several scenarios, one ``--demos``), else ``DIR``."""
+    sub = base / scenario.name
+    return sub if sub.is_dir() else base
+
+
 def _load_demos(demos_dir: Path, scenario: Scenario) -> Any:
     from lab.pipeline import StageMissing, _need
 
@@ -87,7 +101,7 @@ def _load_demos(demos_dir: Path, scenario: Scenario) -> Any:
         (load_demos,) = _need("lab.demo.files", "load_demos")
     except StageMissing as exc:
         raise InputError(f"--demos: cannot read demonstration files ({exc})") from exc
-    return load_demos(demos_dir, scenario)
+    return load_demos(_demos_dir(demos_dir, scenario), scenario)
 
 
 def _demo_errors() -> tuple[type[BaseException], ...]:
@@ -104,7 +118,10 @@ def _run_job(job: _Job) -> dict[str, Any]:
 
     scenario = load_scenario(job.file, seed=job.seed)
     demos = _load_demos(job.demos_dir, scenario) if job.demos_dir is not None else None
-    source = f"files: {job.demos_dir.name}" if job.demos_dir is not None else None
+    source = None
+    if job.demos_dir is not None:
+        d = _demos_dir(job.demos_dir, scenario)
+        source = "files: " + (f"{job.demos_dir.name}/{d.name}" if d != job.demos_dir else d.name)
 
     def emit(name: str, stage: str, event: str) -> None:
         if _EVENTS is not None:
@@ -276,20 +293,22 @@ def _cmd_list() -> int:
 
 
 def _cmd_demos(args: argparse.Namespace) -> int:
-    from lab.pipeline import StageMissing, _need, demo_rng
+    """Write each scenario's scripted demonstrations (``lab.demo.cli`` owns the command).
 
-    scenarios = [load_scenario(f, seed=args.seed) for f in args.scenarios]
+    Several scenarios go to ``DIR/<scenario>/``, the layout ``lab run --demos DIR`` reads.
+    """
+    from lab.pipeline import StageMissing, _need
+
+    scenarios = [load_scenario(f, seed=args.seed) for f in args.scenarios]  # all checked first
     try:
-        (demonstrate,) = _need("lab.demo.demonstrator", "demonstrate")
-        (save_demos,) = _need("lab.demo.files", "save_demos")
+        (write_demos_command,) = _need("lab.demo.cli", "write_demos_command")
     except StageMissing as exc:
         raise InputError(f"demos: {exc}") from exc
-    _ensure_writable(args.out)
-    for sc in scenarios:
-        demos = demonstrate(sc, demo_rng(sc))
-        written = save_demos(demos, args.out, sc)
-        print(f"{sc.name}: {len(demos.approach)} approach + {len(demos.twist)} twist -> {written}")
-    return 0
+    code = 0
+    for f, sc in zip(args.scenarios, scenarios, strict=True):
+        out = args.out / sc.name if len(scenarios) > 1 else args.out
+        code = max(code, write_demos_command(f, out, fmt=args.format, seed=args.seed))
+    return code
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:

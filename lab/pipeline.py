@@ -707,7 +707,7 @@ def _recording_data(st: _State) -> Any:
     return rec.RecordingData(
         scenario=st.scenario.name,
         seed=st.scenario.seed,
-        verdict_md=rep.verdict_markdown(st.report),
+        verdict_md=rep.verdict_markdown(rep.to_jsonable(st.report)),  # as the JSON file reads
         provenance_md=rep.provenance_markdown(st.report),
         robot=robot,
         bodies=_geometry_parts(st),

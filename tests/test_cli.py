@@ -114,17 +114,38 @@ def test_replay_launches_the_rerun_viewer_on_a_good_file(
     assert ("--web-viewer" in calls[0]) is web
 
 
-def test_demos_bad_demo_file_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """A corrupt demonstration file under --demos is bad input: exit 2, one line."""
-    files = pytest.importorskip("lab.demo.files", reason="demonstration files not landed")
+@pytest.mark.parametrize(
+    ("files", "match"),
+    [
+        ({"approach_00.csv": "# format: screwlab.demo/1\nt_s,x_m\n0,1\n"}, "approach_00.csv"),
+        ({"twist_00.csv": "nonsense\n"}, "twist_00.csv"),
+        ({}, "no approach demonstration"),
+    ],
+    ids=["missing-columns", "no-header", "empty-dir"],
+)
+def test_run_with_bad_demo_files_exits_2(
+    files: dict[str, str], match: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A bad demonstration file under --demos is bad input: exit 2, one line, nothing run."""
     demos_dir = tmp_path / "demos"
     demos_dir.mkdir()
-    (demos_dir / "bolt_m30_nylon_approach_00.csv").write_text("t,x\n0,nan-ish\n")
+    for name, text in files.items():
+        (demos_dir / name).write_text(text)
     code = cli.main(["run", GOOD, "--demos", str(demos_dir), "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err
     assert code == 2, err
-    assert err.startswith("error: ") and len(err.strip().splitlines()) == 1
-    assert issubclass(files.DemoFileError, ValueError)
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and match in lines[0], err
+    assert not (tmp_path / "o").exists(), "a run started despite bad demonstrations"
+
+
+def test_demos_dir_per_scenario(tmp_path: Path) -> None:
+    from lab.scenario import load_scenario
+
+    sc = load_scenario(GOOD)
+    assert cli._demos_dir(tmp_path, sc) == tmp_path
+    (tmp_path / sc.name).mkdir()
+    assert cli._demos_dir(tmp_path, sc) == tmp_path / sc.name
 
 
 def test_table_formats_missing_figures_as_dash(capsys: pytest.CaptureFixture[str]) -> None:

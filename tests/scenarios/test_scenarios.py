@@ -49,7 +49,7 @@ def test_report_file_is_complete(case) -> None:
     sc, r = case
     assert r["schema"] == rep.SCHEMA
     assert r["scenario"] == sc.name and r["seed"] == sc.seed
-    assert set(r["timings_s"]) == set(rep.TIMING_KEYS)
+    assert set(rep.TIMING_KEYS) <= set(r["timings_s"]) <= {*rep.TIMING_KEYS, "execute_phases"}
     assert r["provenance"]["scenario_resolved"]["name"] == sc.name
     skeleton = rep.skeleton(sc)
     for section in ("demonstrations", "approach", "twist"):
@@ -154,6 +154,24 @@ def test_same_scenario_and_seed_give_the_same_report(scenario_runs) -> None:
         x.pop("recording")
         x["stages"].pop("record")
     assert a == b
+
+
+def test_demo_files_reproduce_the_scripted_run(scenario_runs) -> None:
+    """``lab demos`` writes the run's own demonstrations; ``lab run --demos`` on them gives the
+    same report as the scripted run (the files round-trip exactly)."""
+    assert scenario_runs.demos_returncode == 0, scenario_runs.demos_stderr
+    assert scenario_runs.from_files_returncode in (0, 1), scenario_runs.from_files_stderr
+    name = scenario_runs.repeat_name
+    scripted = rep.without_timings(scenario_runs.report(name))
+    loaded = rep.without_timings(
+        json.loads((scenario_runs.from_files_out / f"{name}.json").read_text())
+    )
+    assert loaded["demonstrations"]["source"].startswith("files: ")
+    for x in (scripted, loaded):
+        x.pop("recording")
+        x["stages"].pop("record")
+        x["demonstrations"].pop("source")
+    assert loaded == scripted
 
 
 def _columns(chunk) -> dict[str, list]:
