@@ -253,10 +253,12 @@ class Learner(_Model):
     dmp: DMPSettings = DMPSettings()
     potentials: Potentials = Potentials()
     twist: TwistSettings = TwistSettings()
-    #: The potential fields act on the TCP point only, while the open gripper hangs ~5 cm
-    #: around it: the planner grows every obstacle's semi-axes by this much so that keeping
-    #: the TCP outside the grown shape keeps the whole tool clear (FCL checks the real shapes).
-    obstacle_inflation_m: Annotated[float, Field(ge=0, le=0.3)] = 0.08
+    #: The potential fields act on the TCP point only, while the tool sweeps around it (the
+    #: gripper body's lower corners are 78 mm from the TCP, the open fingers 52 mm): the
+    #: planner grows every obstacle's semi-axes by this much (tool envelope + the 10 mm
+    #: clearance margin + 12 mm slack) so that keeping the TCP outside the grown shape keeps
+    #: the whole tool clear. FCL then checks the real shapes.
+    obstacle_inflation_m: Annotated[float, Field(ge=0, le=0.3)] = 0.10
 
 
 class Checks(_Model):

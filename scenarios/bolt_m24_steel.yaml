@@ -58,7 +58,7 @@ learner:
     volume_static: {A: 10.0, eta: 1.0}
     volume_dynamic: {lam: 10.0, beta: 2.0, eta: 0.5}
   twist: {length: null, k_max: 8, dtw_window: null}   # length null: shortest demonstration
-  obstacle_inflation_m: 0.08       # planner grows obstacles by the tool envelope (fields act on the TCP)
+  obstacle_inflation_m: 0.10       # planner grows obstacles by the tool envelope (fields act on the TCP)
 
 checks:
   clearance_margin_m: 0.01         # robot and held object vs obstacles

@@ -10,14 +10,14 @@ object:
   end_stop_deg: 90                 # hard end stop, checked by the lab (PyBullet limits are soft)
   friction_torque_nm: 0.3          # valve friction
   pose:
-    position_m: [-0.60, -0.20, 0.2660]
+    position_m: [-0.55, -0.25, 0.2660]
     rpy_deg: [0.0, 0.0, 0.0]
 
 task:
   turn_deg: 90
   direction: ccw                   # opening the tap
   start:
-    position_m: [-0.30, 0.22, 0.40]
+    position_m: [-0.25, -0.45, 0.45]
     yaw_deg: 0.0
   pregrasp_height_m: 0.06
   grasp_yaw_deg: 0.0
@@ -29,7 +29,7 @@ grasp:
 obstacles:                         # on the straight path from start to pre-grasp
   - name: lamp
     shape: ellipsoid
-    position_m: [-0.45, 0.01, 0.38]
+    position_m: [-0.40, -0.35, 0.405]   # the middle of the straight start-to-pre-grasp line
     rpy_deg: [0.0, 0.0, 30.0]
     semi_axes_m: [0.05, 0.04, 0.06]
 
@@ -58,7 +58,7 @@ learner:
     volume_static: {A: 10.0, eta: 1.0}
     volume_dynamic: {lam: 10.0, beta: 2.0, eta: 0.5}
   twist: {length: null, k_max: 8, dtw_window: null}   # length null: shortest demonstration
-  obstacle_inflation_m: 0.08       # planner grows obstacles by the tool envelope (fields act on the TCP)
+  obstacle_inflation_m: 0.10       # planner grows obstacles by the tool envelope (fields act on the TCP)
 
 checks:
   clearance_margin_m: 0.01         # robot and held object vs obstacles

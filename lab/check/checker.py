@@ -61,6 +61,8 @@ class CandidateCheck:
     peak_speed_ratio : max ``|q̇| / q̇_max``; > 1 means too fast by that factor.
     feasible : passes every check; reasons : why not, in plain words (empty when feasible).
     error_m, max_error_m, end_error_pct : carried from the candidate (DESIGN.md section 4).
+    start_branch : 0 for the preferred start posture, k for the k-th alternative branch tried
+        because the path was infeasible from the preferred one.
     """
 
     method: str
@@ -89,6 +91,7 @@ class CandidateCheck:
     max_joint_step_deg: float = 0.0
     clearance_samples: int = 0
     distance_queries: int = 0
+    start_branch: int = 0
     extra: dict[str, Any] = field(default_factory=dict)
 
     def summary(self) -> dict[str, Any]:
@@ -111,6 +114,7 @@ class CandidateCheck:
             "continuous": self.continuous,
             "ik_max_residual_m": self.ik_max_residual_m,
             "feasible": self.feasible,
+            "start_branch": self.start_branch,
             "reasons": list(self.reasons),
         }
 
@@ -238,7 +242,8 @@ def check_candidates(
         fallback where the local solver misses).
     static_bodies : extra scene bodies, each with ``name, shape, size, T_base``.
     held_object : a body carried at the TCP (``name, shape, size, T_tcp_object``) or ``None``.
-    q_start : (7,) rad, the arm's configuration at the start of the approach (warm start).
+    q_start : (7,) rad, the preferred start posture (warm start); a path infeasible from it is
+        retried from the other start branches (``CandidateCheck.start_branch``).
     finger_position_m : per-finger opening; ``None`` = fully open.
     """
     checks = scenario.checks
@@ -268,8 +273,67 @@ def check_candidates(
         R.append(r)
     P_arr, R_arr = np.stack(P), np.stack(R)
     q0 = _start_configurations(ik, P_arr[:, 0], R_arr[:, 0], q_start, checks.ik_tolerance_m)
+    ctx = _Context(scenario, model, scene, kinds, limits, pairs, margin, ik)
+    out = _check_branch(ctx, methods, candidates, tw, P_arr, R_arr, q0, branch=0)
+    # The start posture fixes the arm's branch for the whole warm-started path (elbow, A1
+    # forwards or reaching backwards past 170°): a path that fails on one branch may pass on
+    # another. Retry the infeasible candidates from the other distinct start postures and keep
+    # a feasible answer; the executor starts from the path's first configuration.
+    for b, q_alt in enumerate(_alternative_starts(ik, P_arr, R_arr, q0, checks.ik_tolerance_m), 1):
+        retry = [k for k, m in enumerate(methods) if not out[m].feasible]
+        if not retry:
+            break
+        sub_methods = [methods[k] for k in retry]
+        alt = _check_branch(
+            ctx,
+            sub_methods,
+            candidates,
+            [tw[k] for k in retry],
+            P_arr[retry],
+            R_arr[retry],
+            np.tile(q_alt, (len(retry), 1)),
+            branch=b,
+        )
+        for m in sub_methods:
+            if alt[m].feasible:
+                out[m] = alt[m]
+    return out
+
+
+@dataclass(frozen=True)
+class _Context:
+    scenario: Any
+    model: RobotCollisionModel
+    scene: Any
+    kinds: dict[str, str]
+    limits: JointLimits
+    pairs: list[tuple[int, int]]
+    margin: float
+    ik: Any
+
+
+def _check_branch(
+    ctx: _Context,
+    methods: list[str],
+    candidates: Mapping[str, Any],
+    tw: list[np.ndarray],
+    P_arr: np.ndarray,
+    R_arr: np.ndarray,
+    q0: np.ndarray,
+    branch: int,
+) -> dict[str, CandidateCheck]:
+    """IK and every check of ``methods`` (rows of ``P_arr``) from the start postures ``q0``."""
+    checks = ctx.scenario.checks
+    W = int(checks.waypoints)
+    margin = ctx.margin
     sol = solve_paths(
-        model, P_arr, R_arr, q0, ik=ik, tol_m=checks.ik_tolerance_m, tol_rad=IK_ORIENTATION_TOL_RAD
+        ctx.model,
+        P_arr,
+        R_arr,
+        q0,
+        ik=ctx.ik,
+        tol_m=checks.ik_tolerance_m,
+        tol_rad=IK_ORIENTATION_TOL_RAD,
     )
     margin_rad = math.radians(checks.joint_margin_deg)
     out: dict[str, CandidateCheck] = {}
@@ -289,14 +353,21 @@ def check_candidates(
                 f"{checks.ik_tolerance_m * 1000:g} mm, {math.degrees(IK_ORIENTATION_TOL_RAD):.2f}°;"
                 f" {int(np.count_nonzero(miss))} of {W} waypoints)"
             )
-        lim = check_limits(t, q, limits, margin_rad)
+        lim = check_limits(t, q, ctx.limits, margin_rad)
         reasons.extend(lim.reasons)
         cr = sweep_clearance(
-            model, scene, t, q, margin, self_pairs=pairs, self_margin_m=SELF_MARGIN_M, tol_m=TOL_M
+            ctx.model,
+            ctx.scene,
+            t,
+            q,
+            margin,
+            self_pairs=ctx.pairs,
+            self_margin_m=SELF_MARGIN_M,
+            tol_m=TOL_M,
         )
         collision_free = cr.min_clearance_m is None or cr.min_clearance_m >= margin
         self_free = not cr.self_pairs
-        reasons.extend(_clearance_reasons(cr, margin, kinds))
+        reasons.extend(_clearance_reasons(cr, margin, ctx.kinds))
         geometric = (
             reachable and lim.within_limits and lim.continuous and collision_free and self_free
         )
@@ -333,7 +404,25 @@ def check_candidates(
             max_joint_step_deg=math.degrees(lim.max_step_rad),
             clearance_samples=cr.samples,
             distance_queries=cr.queries,
+            start_branch=branch,
         )
+    return out
+
+
+def _alternative_starts(
+    ik: Any, P_arr: np.ndarray, R_arr: np.ndarray, q0: np.ndarray, tol_m: float
+) -> list[np.ndarray]:
+    """Other reached start postures of the first path's start pose, one per distinct branch
+    (differing from ``q0`` and from each other by more than 0.5 rad in some joint)."""
+    p, quat = P_arr[0, 0], Rotation.from_matrix(R_arr[0, 0]).as_quat()
+    seen = [np.asarray(q, dtype=float) for q in q0[:1]]
+    out: list[np.ndarray] = []
+    for seed in getattr(ik, "SEEDS", ()):
+        res = ik.solve(p, quat, seed=np.asarray(seed, dtype=float), tol_m=tol_m)
+        q = np.asarray(res.q, dtype=float)
+        if res.ok(tol_m) and all(np.max(np.abs(q - s)) > 0.5 for s in seen):
+            seen.append(q)
+            out.append(q)
     return out
 
 
