@@ -216,23 +216,15 @@ def _fmt(x: Any, scale: float = 1.0, spec: str = ".2f") -> str:
 
 
 def _table(names: list[str], reports: list[dict[str, Any] | None]) -> None:
+    from rich import box
     from rich.console import Console
     from rich.table import Table
 
-    t = Table(title="screwlab verdict")
-    width = max(len(n) for n in names)
-    t.add_column("scenario", justify="left", no_wrap=True, min_width=width)
-    for col, justify in (
-        ("selected", "left"),
-        ("clearance mm", "right"),
-        ("end error %", "right"),
-        ("turned deg", "right"),
-        ("advance mm", "right"),
-        ("slip deg", "right"),
-        ("result", "center"),
-        ("time s", "right"),
-    ):
-        t.add_column(col, justify=justify)  # type: ignore[arg-type]
+    t = Table(title="screwlab verdict", box=box.SIMPLE_HEAD, pad_edge=False)
+    t.add_column("scenario", no_wrap=True, min_width=max(len(n) for n in names))
+    t.add_column("selected", no_wrap=True, min_width=8)
+    for col in ("clear mm", "end err %", "turned deg", "adv mm", "slip deg", "result", "time s"):
+        t.add_column(col, justify="right", no_wrap=True, min_width=max(len(w) for w in col.split()))
     for name, r in zip(names, reports, strict=True):
         if r is None:
             t.add_row(name, "-", "-", "-", "-", "-", "-", "[bold red]ERROR[/]", "-")
