@@ -9,10 +9,10 @@ times on a shared machine move with its load, so ``load_average`` is reported to
    reports and recordings written): wall time of the whole set, and per scenario the wall time
    per stage and the real-time factor of the physics (simulated seconds per wall second while
    executing, world build excluded).
-2. ``recording_overhead``: in one worker process per scenario, the same run without and then
-   with recording; overhead = (with - without) / without of the whole run, and the recording
-   stage relative to the execution. The two reports must agree (timings aside), which checks
-   determinism on the way.
+2. ``recording_overhead``: in one (warmed-up) worker process per scenario, the same run with
+   and then without recording; overhead = (with - without) / without of the whole run, and
+   the recording stage's own share of the recorded run (less noisy on a loaded machine). The
+   two reports must agree (timings aside), which checks determinism on the way.
 
 Targets (issue 7): all scenarios under 60 s with recording on this 2-core machine; recording
 overhead under 25 %.
@@ -53,6 +53,18 @@ def _init() -> None:
     import lab.verdict  # noqa: F401
 
 
+def _init_warm() -> None:
+    """``_init`` plus one unrecorded, unwritten run, so first-call costs of the stages (caches,
+    lazy set-up) fall on neither side of the with/without pair."""
+    _init()
+    from lab.pipeline import run_scenario
+    from lab.scenario import load_scenario
+
+    run_scenario(
+        load_scenario(REPO / "scenarios" / "faucet_obstacle.yaml"), out_dir=None, record=False
+    )
+
+
 def _run(file: str, out: str, record: bool) -> dict[str, Any]:
     from lab.pipeline import run_scenario
     from lab.scenario import load_scenario
@@ -67,8 +79,9 @@ def _run(file: str, out: str, record: bool) -> dict[str, Any]:
 def _pair(file: str, out: str) -> dict[str, Any]:
     """The same scenario with, then without recording, in this one process.
 
-    The recorded run goes first, so any first-run cost left in the process (caches, the
-    rerun import) counts against recording: the overhead is, if anything, overstated.
+    The process was warmed up by one unrecorded run; the recorded run goes first, so what
+    first-run cost is left (the rerun import, the URDF loader) counts against recording, as it
+    does once per worker in ``lab run``.
     """
     from lab.report import without_timings
 
@@ -116,7 +129,7 @@ def main(argv: list[str] | None = None) -> int:
             t0 = time.perf_counter()
             runs = list(pool.map(_run, files, [f"{tmp}/rec"] * len(files), [True] * len(files)))
             total = time.perf_counter() - t0
-        with ProcessPoolExecutor(args.jobs, mp_context=ctx, initializer=_init) as pool:
+        with ProcessPoolExecutor(args.jobs, mp_context=ctx, initializer=_init_warm) as pool:
             pairs = list(pool.map(_pair, files, [f"{tmp}/pair/{i}" for i in range(len(files))]))
     for run, pair in zip(runs, pairs, strict=True):
         r = run["report"]

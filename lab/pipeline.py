@@ -1,13 +1,17 @@
 """Wires the stages of one run (DESIGN.md section 2) and times each; the only place they meet.
 
 scenario -> demonstrate (or load ``--demos``) -> learn (DMP + candidates, twist GMR + transfer)
--> check + select -> world -> execute -> verdict -> report (+ recording).
+-> world -> check + select (IK, limits, FCL against the world's shapes) -> execute -> verdict
+-> report (+ recording).
 
 Why it is written this way:
 
 - One ``numpy.random.Generator`` per run, ``default_rng(scenario.seed)``; the children for the
-  stages are spawned up front in a fixed order (demonstrate, learn, check, execute), so loading
-  demonstrations from files or skipping a stage never shifts another stage's random stream.
+  stages are spawned up front in a fixed order (demonstrate, learn, check, execute; the last two
+  draw nothing today and are reserved), so loading demonstrations from files or skipping a
+  stage never shifts another stage's random stream.
+- The pipeline owns the PyBullet client of the run (connect/disconnect only; everything else
+  that touches pybullet lives in ``lab/sim/`` and ``lab/execute.py``).
 - A stage that has not landed yet (its module or function is missing) is skipped and the report
   says so under ``stages``; its figures stay ``null``. Nothing is faked: a run that could not be
   judged is not a pass (``passed`` false, the reason under ``failures``).
@@ -19,6 +23,7 @@ from __future__ import annotations
 import contextlib
 import importlib
 import time
+import traceback
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -774,13 +779,20 @@ def run_scenario(
     st.report["stages"]["record"] = {"ran": False, "reason": "--no-record"}
     _finish_report(st)
     if record:
-        with stages.run("record"):
-            from lab import record as rec
+        try:
+            with stages.run("record"):
+                from lab import record as rec
 
-            data = _recording_data(st)
-            if out is not None:
-                rrd_path = rec.write_recording(out / f"{scenario.name}.rrd", data)
-                st.report["recording"] = rrd_path.name
+                data = _recording_data(st)
+                if out is not None:
+                    rrd_path = rec.write_recording(out / f"{scenario.name}.rrd", data)
+                    st.report["recording"] = rrd_path.name
+        except Exception as exc:  # keep the report: a failed recording is named, not lost
+            traceback.print_exc()
+            st.report["stages"]["record"] = {"ran": False, "reason": f"failed: {exc}"}
+            st.failures.append(f"recording failed: {type(exc).__name__}: {exc}")
+            st.report["failures"] = list(st.failures)
+            st.report["passed"] = False
     st.timings["total"] = time.perf_counter() - t_total
     st.report["timings_s"] = {k: st.timings.get(k, 0.0) for k in rep.TIMING_KEYS}
     if "execute_phases" in st.timings:

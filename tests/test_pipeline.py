@@ -210,3 +210,23 @@ def test_no_record_writes_no_recording(tmp_path: Path, monkeypatch: pytest.Monke
     assert [p.name for p in tmp_path.iterdir()] == ["bolt_m30_nylon.json"]
     assert out.report["recording"] is None
     assert out.report["stages"]["record"] == {"ran": False, "reason": "--no-record"}
+
+
+def test_a_failed_recording_keeps_the_report(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    def missing(*_a: object, **_k: object) -> None:
+        raise pl.StageMissing("not landed (test)")
+
+    def broken(*_a: object, **_k: object) -> None:
+        raise OSError("disk full")
+
+    for name in ("_demonstrate", "_learn", "_build_world"):
+        monkeypatch.setattr(pl, name, missing)
+    monkeypatch.setattr(rec, "write_recording", broken)
+    out = pl.run_scenario(load_scenario(BOLT), out_dir=tmp_path)
+    r = json.loads(out.json_path.read_text())
+    assert r["stages"]["record"] == {"ran": False, "reason": "failed: disk full"}
+    assert "recording failed: OSError: disk full" in r["failures"]
+    assert r["passed"] is False and r["recording"] is None
+    assert "disk full" in capsys.readouterr().err
