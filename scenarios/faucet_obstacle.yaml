@@ -73,6 +73,6 @@ expect:                            # what the verdict and the regression test re
   slip_max_deg: 2.0
   end_error_max_pct: 0.1
   min_clearance_m: null            # null: checks.clearance_margin_m
-  selected_method: null            # e.g. volume_dynamic to pin the selection
+  selected_method: volume_dynamic  # the paper's choice (section 4.3): smallest error among the feasible
   regrasps: 0
   plain_dmp_collides: true         # the unobstructed DMP path must be flagged

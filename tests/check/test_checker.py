@@ -107,3 +107,20 @@ def test_orientations_per_method_q_start_and_a_held_object(faucet, ik) -> None:
 def test_bad_orientations_are_rejected(faucet, ik, orientations) -> None:
     with pytest.raises((ValueError, KeyError)):
         check_candidates(faucet, {"none": _detour(faucet, 0.0, name="none")}, orientations, ik)
+
+
+def test_a_path_infeasible_on_the_start_branch_is_retried_on_another(ik) -> None:
+    """Sweeping the azimuth through 180° needs A1 past 170° reaching forwards, but not
+    reaching backwards: the checker must find the other branch rather than reject the path."""
+    sc = load_scenario(SCENARIO_DIR / "bolt_m20_nylon.yaml")
+    t = np.linspace(0.0, 6.0, 400)
+    s = t / t[-1]
+    az = np.radians(150.0 + 45.0 * (10 * s**3 - 15 * s**4 + 6 * s**5))
+    Y = np.column_stack([0.6 * np.cos(az), 0.6 * np.sin(az), np.full_like(az, 0.42)])
+    forward = ik.solve(Y[0], _down(sc), seed=np.array([2.6, 0.5, 0.0, -1.4, 0.0, 1.2, 0.0]))
+    assert forward.ok() and np.degrees(forward.q[0]) > 120.0
+    (chk,) = check_candidates(sc, {"none": StandIn("none", t, Y)}, _down(sc), ik,
+                              q_start=forward.q).values()  # fmt: skip
+    assert chk.feasible, chk.reasons
+    assert chk.start_branch > 0
+    assert np.all(np.abs(np.degrees(chk.q[:, 0])) < 168.0)

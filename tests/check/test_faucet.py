@@ -78,3 +78,34 @@ def test_fields_that_keep_the_tcp_outside_still_let_the_gripper_hit(faucet_check
     for m in tcp_clear:
         c = checks[m]
         assert c.min_clearance_link in ("gripper_base", "finger_left", "finger_right", "link_7")
+
+
+@pytest.fixture(scope="module")
+def planned_checks(faucet, ik):
+    """The pipeline's planning: obstacles grown by ``learner.obstacle_inflation_m``."""
+    from lab.pipeline import superquadrics
+
+    sc = faucet
+    T0, Tg = sc.T_base_start(), sc.T_base_pregrasp()
+    t = np.arange(0.0, 4.5 + 1e-9, sc.demonstrator.sample_period_s)
+    s = t / t[-1]
+    mj = 10 * s**3 - 15 * s**4 + 6 * s**5
+    Y = T0[:3, 3] + mj[:, None] * (Tg[:3, 3] + sc.demonstrator.teach_offset_m - T0[:3, 3])
+    cfg = sc.learner.dmp
+    dmp = DMP(n_basis=cfg.n_basis, K=cfg.K, alpha_x=cfg.alpha_x, form=cfg.form).fit(t, Y)
+    grown = superquadrics(sc, grow_m=sc.learner.obstacle_inflation_m)
+    cands = plan_candidates(
+        dmp, T0[:3, 3], Tg[:3, 3], grown, sc.learner.potentials.as_dicts(), 0.002
+    )
+    quat = Rotation.from_matrix(T0[:3, :3]).as_quat()
+    return check_candidates(sc, cands, quat, ik)
+
+
+def test_with_the_tool_envelope_a_field_is_feasible_and_the_smallest_error_wins(planned_checks):
+    checks = planned_checks
+    assert not checks["none"].feasible and not checks["none"].collision_free
+    feasible = {m: c.error_m for m, c in checks.items() if c.feasible}
+    assert feasible, {m: c.reasons for m, c in checks.items()}
+    sel = select(checks)
+    assert sel.method == min(feasible, key=feasible.get)
+    assert checks[sel.method].min_clearance_m >= 0.01
