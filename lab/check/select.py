@@ -11,17 +11,12 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from lab.learn.potentials import METHODS
+
 __all__ = ["METHOD_ORDER", "TIE_TOL_M", "Selection", "select"]
 
 #: The paper's method order (DESIGN.md section 8 names), used only to break ties.
-METHOD_ORDER: tuple[str, ...] = (
-    "none",
-    "point_static",
-    "point_dynamic",
-    "steering",
-    "volume_static",
-    "volume_dynamic",
-)
+METHOD_ORDER: tuple[str, ...] = METHODS
 
 #: Mean errors closer than this (m) count as a tie; the tie is broken by the method order.
 TIE_TOL_M = 1e-6
