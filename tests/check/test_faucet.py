@@ -16,9 +16,8 @@ from lab.learn.dmp import DMP
 from lab.learn.potentials import METHODS, Superquadric
 
 
-@pytest.fixture(scope="module")
-def faucet_checks(faucet, ik):
-    sc = faucet
+def _straight_demo_dmp(sc) -> DMP:
+    """A DMP taught on a minimum-jerk line from the start to the teaching pre-grasp."""
     T0, Tg = sc.T_base_start(), sc.T_base_pregrasp()
     t = np.arange(0.0, 4.5 + 1e-9, sc.demonstrator.sample_period_s)
     s = t / t[-1]
@@ -26,7 +25,14 @@ def faucet_checks(faucet, ik):
     taught = Tg[:3, 3] + np.asarray(sc.demonstrator.teach_offset_m)
     Y = T0[:3, 3] + mj[:, None] * (taught - T0[:3, 3])
     cfg = sc.learner.dmp
-    dmp = DMP(n_basis=cfg.n_basis, K=cfg.K, alpha_x=cfg.alpha_x, form=cfg.form).fit(t, Y)
+    return DMP(n_basis=cfg.n_basis, K=cfg.K, alpha_x=cfg.alpha_x, form=cfg.form).fit(t, Y)
+
+
+@pytest.fixture(scope="module")
+def faucet_checks(faucet, ik):
+    sc = faucet
+    T0, Tg = sc.T_base_start(), sc.T_base_pregrasp()
+    dmp = _straight_demo_dmp(sc)
     obstacles = [
         Superquadric(
             center=np.asarray(o.position_m),
@@ -87,12 +93,7 @@ def planned_checks(faucet, ik):
 
     sc = faucet
     T0, Tg = sc.T_base_start(), sc.T_base_pregrasp()
-    t = np.arange(0.0, 4.5 + 1e-9, sc.demonstrator.sample_period_s)
-    s = t / t[-1]
-    mj = 10 * s**3 - 15 * s**4 + 6 * s**5
-    Y = T0[:3, 3] + mj[:, None] * (Tg[:3, 3] + sc.demonstrator.teach_offset_m - T0[:3, 3])
-    cfg = sc.learner.dmp
-    dmp = DMP(n_basis=cfg.n_basis, K=cfg.K, alpha_x=cfg.alpha_x, form=cfg.form).fit(t, Y)
+    dmp = _straight_demo_dmp(sc)
     grown = superquadrics(sc, grow_m=sc.learner.obstacle_inflation_m)
     cands = plan_candidates(
         dmp, T0[:3, 3], Tg[:3, 3], grown, sc.learner.potentials.as_dicts(), 0.002
