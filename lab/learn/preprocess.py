@@ -6,11 +6,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.lib.stride_tricks import sliding_window_view
 
 __all__ = ["SpikeResult", "equidistant_delete", "remove_spikes", "unwrap_angles"]
 
 _MAD_TO_SIGMA = 1.4826  # MAD of a normal distribution -> standard deviation
+_ROUNDS = 2
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,66 +44,193 @@ def unwrap_angles(X: np.ndarray, columns: slice | list[int] | None = None) -> np
 
 
 def remove_spikes(
-    X: np.ndarray, window: int = 7, n_sigmas: float = 5.0, max_iter: int = 5
+    X: np.ndarray,
+    window: int = 13,
+    n_sigmas: float = 2.5,
+    degree: int = 6,
+    max_width: int = 2,
+    neighbours: int = 3,
 ) -> SpikeResult:
-    """Hampel-type filter: replace samples far from their running median.
+    """Find and replace spikes (singular points): samples that jump away from a smooth motion
+    and back, one or ``max_width`` consecutive samples long (paper section 4.1).
 
-    A channel value is a spike if ``|x - med| > n_sigmas * sigma``, where ``med`` is the
-    median of the other samples of the centred ``window`` (odd; the ends are padded by point
-    reflection, which keeps a linear trend) and ``sigma`` the channel's robust (MAD) scale of
-    ``x - med`` over the whole sequence. The textbook Hampel filter uses the local MAD of the
-    window instead, which on a steep trend (a twist turns ~0.1 rad per sample) is the trend
-    itself and hides spikes; the residual from the running median is trend-free. ``sigma`` is
-    floored at 5 % of the median sample-to-sample step so noise-free curvature is not
-    flagged. Spikes are replaced by ``med``. Only the window maximum is flagged per pass (a
-    spike shifts its neighbours' medians), so runs of up to ``max_iter`` neighbouring spikes
-    are removed.
+    Test: a local polynomial (``degree``, centred ``window``, shifted inside the data at the
+    ends) fitted to the samples *around* a candidate set S predicts S; the residual is
+    standardised per channel by the channel's robust (MAD) noise scale and by the variance
+    of the prediction, and averaged over S and the channels (``t2``, ~1 for noise). The
+    polynomial removes the motion however fast it is, so a 5 mm glitch is visible on a TCP
+    moving 20 mm per sample, which a running-median rank test cannot see. Motion the
+    polynomial cannot follow (a 10 Hz record of a hand speeding up from 2 to 40 mm per
+    sample within 0.3 s) leaves residuals of its own on *consecutive* samples, so the
+    threshold is relative to the same statistic at the ``neighbours`` samples on each side
+    (computed with S left out too): ``t2 > n_sigmas**2 * max(1, local t2)``. A spike stands
+    alone; a burst of motion does not.
+
+    Spikes are taken greedily, strongest first (one sample or a run of up to ``max_width``:
+    a two-sample glitch shifts every single-sample fit next to it), each left out of all later
+    fits; then, weakest first, any sample that is no longer significant with the other spikes
+    left out is given back. Two rounds: the noise scale is re-estimated without the first
+    round's spikes. Spikes are replaced by the polynomial prediction from their clean
+    neighbours (all channels of a spike sample).
 
     Parameters
     ----------
-    X : (n, d), e.g. 10 Hz poses with unwrapped angles. window : odd >= 3. n_sigmas : > 0.
-    max_iter : detection passes (each replaces the strongest spike of every window).
+    X : (n, d), e.g. 10 Hz poses with unwrapped angles (all channels are tested jointly).
+    window : odd >= 5, samples of a local fit. n_sigmas : > 0, threshold (see above).
+    degree : >= 1, of the local polynomial (lowered to ``window - 5`` for short data).
+    max_width : longest run of consecutive samples taken as one spike. neighbours : >= 1.
     """
     X = _as_2d(X, "remove_spikes X")
-    if int(window) != window or window < 3 or window % 2 == 0:
-        raise ValueError(f"remove_spikes window must be an odd integer >= 3, got {window}")
+    if int(window) != window or window < 5 or window % 2 == 0:
+        raise ValueError(f"remove_spikes window must be an odd integer >= 5, got {window}")
     if not n_sigmas > 0:
         raise ValueError(f"remove_spikes n_sigmas must be > 0, got {n_sigmas}")
+    if int(degree) != degree or degree < 1:
+        raise ValueError(f"remove_spikes degree must be an integer >= 1, got {degree}")
+    if int(max_width) != max_width or max_width < 1:
+        raise ValueError(f"remove_spikes max_width must be an integer >= 1, got {max_width}")
+    if int(neighbours) != neighbours or neighbours < 1:
+        raise ValueError(f"remove_spikes neighbours must be an integer >= 1, got {neighbours}")
     n = X.shape[0]
-    h = int(window) // 2
-    if n < window:
+    w = min(int(window), n - (1 - n % 2))  # odd, <= n
+    deg = min(int(degree), w - 5)
+    if deg < 1:
         return SpikeResult(X.copy(), np.zeros(n, bool), 0)
-    others = np.r_[0:h, h + 1 : int(window)]
-
-    def residual(Y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        # point reflection at the ends keeps a linear trend (no false edge spikes); the sample
-        # itself is left out of its median (else the residual distribution is peaked at 0 and
-        # its MAD underestimates the tails)
-        Yp = np.pad(Y, ((h, h), (0, 0)), mode="reflect", reflect_type="odd")
-        med = np.median(sliding_window_view(Yp, window, axis=0)[:, :, others], axis=2)
-        return Y - med, med
-
-    resid, med = residual(X)
-    sigma = _MAD_TO_SIGMA * np.median(np.abs(resid - np.median(resid, axis=0)), axis=0)
-    # floor for noise-free data: 5 % of the typical sample-to-sample step
+    fit = _LocalFit(n, w, deg)
+    # noise-free data: the polynomial's own error is not a spike (0.1 % of a typical step)
     step = np.median(np.abs(np.diff(X, axis=0)), axis=0)
-    sigma = np.maximum(sigma, 0.05 * step + 1e-12 * (1.0 + np.abs(X).max(axis=0)))[None, :]
+    floor = 1e-3 * step + 1e-9 * (1.0 + np.abs(X).max(axis=0))
+    thr = float(n_sigmas) ** 2
+    excl = np.zeros(n, bool)
+    for _ in range(_ROUNDS):
+        # noise scale: single-sample leave-one-out residuals of the clean samples
+        every = np.arange(n)[:, None]
+        r, q = fit.residual(X, every, excl, every, every[:, 0])
+        r = r / np.sqrt(q)[:, None]
+        sigma = _MAD_TO_SIGMA * np.median(np.abs(r[~excl] - np.median(r[~excl], 0)), axis=0)
+        sigma = np.maximum(sigma, floor)
+        Z = X / sigma
+        excl = np.zeros(n, bool)
+        # every run of 1..max_width samples; shorter runs padded by repeating their last
+        runs = np.concatenate(
+            [
+                np.minimum(
+                    np.arange(n - k + 1)[:, None] + np.arange(int(max_width)),
+                    np.arange(n - k + 1)[:, None] + k - 1,
+                )
+                for k in range(1, int(max_width) + 1)
+            ]
+        )
+        # scores change only near a new spike: rescore the runs within reach of it
+        reach = w + int(neighbours) + int(max_width)
+        score = np.full(len(runs), -np.inf)
+        todo = np.ones(len(runs), bool)
+        while excl.sum() < n // 3:
+            free = ~excl[runs].any(axis=1)
+            score[~free] = -np.inf
+            todo &= free
+            if todo.any():
+                score[todo] = _score(fit, Z, excl, runs[todo], int(neighbours))
+            j = int(np.argmax(score))
+            if not score[j] > thr:
+                break
+            excl[runs[j]] = True
+            todo = np.abs(runs[:, 0] - runs[j, 0]) <= reach
+        # give back, weakest first, what is no longer a spike with the others left out
+        while excl.any():
+            idx = np.flatnonzero(excl)
+            others = np.broadcast_to(excl, (idx.size, n)).copy()
+            others[np.arange(idx.size), idx] = False
+            s = _score(fit, Z, others, idx[:, None], int(neighbours))
+            k = int(np.argmin(s))
+            if s[k] > thr:
+                break
+            excl[idx[k]] = False
     out = X.copy()
-    replaced = np.zeros(X.shape, dtype=bool)
-    for _ in range(max_iter):
-        z = np.abs(resid) / sigma
-        # a spike on a steep trend shifts its neighbours' medians by one rank, so only the
-        # local maximum of |z| within the window is flagged; repeat for the next ones
-        zp = np.pad(z, ((h, h), (0, 0)), mode="constant")
-        local_max = z >= sliding_window_view(zp, window, axis=0).max(axis=2)
-        bad = (z > n_sigmas) & local_max
-        if not bad.any():
-            break
-        out = np.where(bad, med, out)
-        replaced |= bad
-        resid, med = residual(out)
-    mask = replaced.any(axis=1)
-    return SpikeResult(out, mask, int(mask.sum()))
+    if excl.any():
+        idx = np.flatnonzero(excl)
+        r, _ = fit.residual(X, idx[:, None], excl, idx[:, None], idx)
+        out[idx] = X[idx] - r
+    return SpikeResult(out, excl, int(excl.sum()))
+
+
+def _score(
+    fit: _LocalFit, Z: np.ndarray, excl: np.ndarray, members: np.ndarray, neighbours: int
+) -> np.ndarray:
+    """Spike score of each candidate run ``members[k]`` (m, width; consecutive indices, a
+    shorter run padded by repeating its last) of standardised ``Z``: mean squared residual
+    per channel of the run (~1 for noise) over the same figure at the ``neighbours`` samples
+    on each side (with the run left out too), the latter floored at 1. All fits in one batch."""
+    n, d = Z.shape
+    m = members.shape[0]
+    first, last = members[:, 0], members[:, -1]
+    owner, pos, drop, centre = [np.arange(m)], [members], [members[:, :1]], [(first + last) // 2]
+    for j in [first - o for o in range(1, neighbours + 1)] + [
+        last + o for o in range(1, neighbours + 1)
+    ]:
+        ok = (j >= 0) & (j < n)
+        ok[ok] &= ~(excl[j[ok]] if excl.ndim == 1 else excl[np.flatnonzero(ok), j[ok]])
+        jk = j[ok]
+        owner.append(np.flatnonzero(ok))
+        pos.append(np.repeat(jk[:, None], members.shape[1], axis=1))
+        drop.append(jk[:, None])
+        centre.append(jk)
+    owner_a = np.concatenate(owner)
+    drop_a = np.column_stack([members[owner_a], np.concatenate(drop)])
+    ex = excl if excl.ndim == 1 else excl[owner_a]
+    r, q = fit.residual(Z, np.concatenate(pos), ex, drop_a, np.concatenate(centre))
+    t2 = (r * r).sum(axis=1) / (q * d)
+    ref = np.bincount(owner_a[m:], weights=t2[m:], minlength=m)
+    cnt = np.bincount(owner_a[m:], minlength=m)
+    return t2[:m] / np.maximum(ref / np.maximum(cnt, 1), 1.0)
+
+
+class _LocalFit:
+    """Leave-set-out local polynomial predictions on a fixed window grid."""
+
+    def __init__(self, n: int, w: int, deg: int) -> None:
+        self.n, self.w = n, w
+        u = (np.arange(w) - (w - 1) / 2) / ((w - 1) / 2)
+        self.V = np.vander(u, deg + 1, increasing=True)  # (w, p)
+        self.VV = (self.V[:, :, None] * self.V[:, None, :]).reshape(w, -1)
+        self.ridge = 1e-9 * np.eye(deg + 1)
+
+    def residual(
+        self,
+        X: np.ndarray,
+        pos: np.ndarray,
+        excl: np.ndarray,
+        drop: np.ndarray,
+        centre: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Mean residual of ``X[pos[k]]`` (pos (m, kp)) against the local fit, (m, d), and
+        its variance factor (m,) for unit white noise. Fit k uses the window centred on
+        ``centre[k]`` (shifted inside the data) and leaves out the samples ``drop[k]``
+        (m, kd), which must include ``pos[k]``, and those where ``excl`` (n,) or ``excl[k]``
+        (m, n) is True."""
+        n, w = self.n, self.w
+        start = np.clip(centre - w // 2, 0, n - w)
+        win = start[:, None] + np.arange(w)  # (m, w)
+        keep = ~(excl[win] if excl.ndim == 1 else np.take_along_axis(excl, win, axis=1))
+        keep &= ~(win[:, :, None] == drop[:, None, :]).any(axis=2)
+        off = pos - start[:, None]  # (m, kp)
+        # the maps depend only on the keep pattern and the offsets: solve each distinct one once
+        bits = int(w).bit_length()
+        if w + bits * off.shape[1] <= 62:
+            code = keep.astype(np.int64) @ (np.int64(1) << np.arange(w, dtype=np.int64))
+            for k in range(off.shape[1]):
+                code |= off[:, k].astype(np.int64) << (w + bits * k)
+            _, first, inv = np.unique(code, return_index=True, return_inverse=True)
+        else:
+            first, inv = np.arange(len(pos)), np.arange(len(pos))
+        Wt, ou = keep[first].astype(float), off[first]
+        A = (Wt @ self.VV).reshape(-1, *self.ridge.shape) + self.ridge
+        e = self.V[ou].mean(axis=1)  # (u, p)
+        g = np.linalg.solve(A, e[:, :, None])[..., 0]
+        Lu = -(g @ self.V.T) * Wt  # (u, w): minus the prediction weights ...
+        Lu += (np.arange(w)[None, :, None] == ou[:, None, :]).mean(axis=2)
+        L = Lu[inv.ravel()]  # ... plus the mean of the members' unit vectors
+        return np.einsum("mw,mwd->md", L, X[win]), np.einsum("mw,mw->m", L, L)
 
 
 def equidistant_delete(X: np.ndarray, length: int) -> np.ndarray:

@@ -1,7 +1,7 @@
 """The twist pipeline (paper sections 2.3 and 4.1): ten noisy demonstrations -> one smooth
 pose curve with a covariance band.
 
-unwrap angles -> remove spikes (Hampel) -> equidistant deletion to a common length L
+unwrap angles -> remove spikes (local polynomial test) -> equidistant deletion to a common length L
 -> DTW of each demonstration onto the mean sequence (standardised channels, iterated)
 -> GMM on (t, pose) with K chosen by BIC over 1..k_max (data standardised per column)
 -> GMR at the L sample times.
@@ -133,8 +133,8 @@ def learn_twist(
     rng: np.random.Generator | int = 0,
     dtw_window: int | None = None,
     n_init: int = 1,
-    spike_window: int = 7,
-    spike_sigmas: float = 5.0,
+    spike_window: int = 13,
+    spike_sigmas: float = 2.5,
     dtw_iter: int = 2,
     anchor_ends: bool = True,
 ) -> TwistSkill:
