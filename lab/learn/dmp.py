@@ -211,7 +211,8 @@ class DMP:
         M[1, 1] = -self.D / tau
         M[1, 2] = 1.0 / tau
         E = expm(M * dt)
-        return E[0, 0], E[0, 1], E[1, 0], E[1, 1], E[0, 2], E[1, 2]
+        # plain floats: numpy scalars would make every operation of the hot loop 2x slower
+        return tuple(float(E[i, j]) for i, j in ((0, 0), (0, 1), (1, 0), (1, 1), (0, 2), (1, 2)))
 
     def rollout(
         self,
