@@ -6,8 +6,10 @@ friction and by form only, through force-limited finger motors that really reach
 grip force. Phases (``lab.exec.figures.PHASES``):
 
 1. ``approach``/``settle``: the checked joint path, retimed inside the data-sheet speeds, under
-   torque-capped position control (50 solver iterations, free motion); the settled end error
-   (paper Eq. 11) is measured after the arm has come to rest, not at a tolerance stop.
+   torque-capped position control (50 solver iterations, free motion), up to where its
+   remaining motion is below ``APPROACH_TAIL_RAD`` (the DMP's still settle tail is not
+   followed); the settled end error (paper Eq. 11) is measured after the arm has come to rest
+   at the path's last configuration, not at a tolerance stop.
 2. ``descend``: straight down the object axis from the pre-grasp, the wrist turning to the grip
    yaw that ``lab.exec.twist.plan_twist`` chose (hex flats to the pads).
 3. ``close``: slowly, then a large target velocity, so the force-limited motors saturate at
@@ -31,7 +33,7 @@ from scipy.spatial.transform import Rotation
 from lab import catalog
 from lab.exec.figures import PHASES, ExecutionFigures, Trace
 from lab.exec.runner import Runner
-from lab.exec.track import JointPath, retime
+from lab.exec.track import JointPath, retime, trim_still_tail
 from lab.exec.twist import (
     AxisKinematics,
     TwistPlanResult,
@@ -56,6 +58,11 @@ __all__ = [
 
 #: Peak joint speed of the retimed approach, as a fraction of each data-sheet limit.
 APPROACH_SPEED_FRACTION = 0.8
+#: The approach path ends where all its remaining motion is within this of its end [rad]
+#: (per joint; the DMP's settle tail). The followed path then deviates from the checked one
+#: by at most this (≈ 3e-5 m at the TCP for a 1.3 m arm), and the settle hold that follows
+#: commands the same last configuration as before.
+APPROACH_TAIL_RAD = 1e-5
 #: Wrist and descent moves: fraction of the A7 speed limit, peak TCP speed along the axis [m/s].
 WRIST_SPEED_FRACTION = 0.8
 AXIS_SPEED_M_S = 0.1
@@ -71,6 +78,8 @@ PAD_GAP_M = 0.006
 #: Closing: the slow phase ends when both pads touch and the fingers stall; the squeeze phase
 #: runs the motors at a velocity they cannot reach so they saturate at the commanded force.
 CLOSE_TIMEOUT_S = 1.5
+#: The close checks the pads for a stall every this many (world) steps.
+CLOSE_CHECK_EVERY = 4
 SQUEEZE_VELOCITY_M_S = -1.0
 SQUEEZE_S = 0.25
 FINGER_OPEN_SPEED_M_S = 0.1
@@ -213,12 +222,33 @@ def _axis_path(
     return JointPath(s * T, q)
 
 
-def _follow(run: Runner, path: JointPath, hold_s: float = 0.0) -> None:
-    n = math.ceil((path.duration + hold_s) / run.dt)
+def _follow(run: Runner, path: JointPath, hold_s: float = 0.0, steps: int | None = None) -> None:
+    """Follow ``path`` then hold its end: ``steps`` steps (default: its duration + ``hold_s``)."""
+    n = math.ceil((path.duration + hold_s) / run.dt) if steps is None else steps
     Q, V = path.dense(run.dt, n)
     for i in range(n):
         run.command_arm(Q[i], V[i])
         run.step()
+
+
+def _trimmed_approach(
+    path: JointPath, dt: float, sample_every: int
+) -> tuple[JointPath, float, int]:
+    """The approach without its still tail, and how many steps to follow it (``_follow`` args).
+
+    The measurement samples (every ``sample_every`` steps, which feed the twist's slip
+    correction) and the close's stall checks (every ``CLOSE_CHECK_EVERY``) run on the global
+    step count, so the later phases depend on the approach's step count modulo both. The
+    number of skipped steps is therefore rounded down to a multiple of their lcm (at most a
+    few ms more of holding the end). Seen on the seven scenarios: the arm's state after the
+    settle matches the untrimmed run's to ~1e-11 rad, all figures are bit-identical on six,
+    and the bottle cap's two-grip twist amplifies that round-off to 0.04 deg of turn.
+    """
+    full = math.ceil(path.duration / dt)
+    short = trim_still_tail(path, APPROACH_TAIL_RAD)
+    n = math.ceil(short.duration / dt)
+    n += (full - n) % math.lcm(sample_every, CLOSE_CHECK_EVERY)
+    return short, 0.0, min(n, full)
 
 
 def _hold(run: Runner, q: np.ndarray, seconds: float) -> None:
@@ -237,7 +267,7 @@ def _close(run: Runner, scenario: Scenario, q_hold: np.ndarray) -> float:
     for _ in range(int(CLOSE_TIMEOUT_S / run.dt)):
         run.command_arm(q_hold, zero)
         run.step()
-        if run.world.steps % 4:
+        if run.world.steps % CLOSE_CHECK_EVERY:
             continue
         left, right = run.pad_forces()
         fingers = run.r.fingers
@@ -348,7 +378,7 @@ def _execute(
     # -- approach + settle ---------------------------------------------------------------------
     begin("approach", FREE_SOLVER_ITERATIONS)
     path = retime(plan.approach_t, q_path, r.max_speed, APPROACH_SPEED_FRACTION)
-    _follow(run, path)
+    _follow(run, *_trimmed_approach(path, run.dt, sample_every))
     begin("settle", FREE_SOLVER_ITERATIONS)
     zero = np.zeros(7)
     still = 0

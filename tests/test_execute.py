@@ -15,7 +15,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from lab import catalog
-from lab.exec.track import peak_speed, retime
+from lab.exec.track import JointPath, peak_speed, retime, trim_still_tail
 from lab.exec.twist import TwistProfile, axis_kinematics, plan_twist, profile_from_curve
 from lab.execute import Execution, ExecutionPlan, execute, ideal_twist, transfer_twist
 from lab.paths import SCENARIO_DIR
@@ -287,3 +287,18 @@ def test_obstacle_on_the_path_is_touched_and_reported(ik: IKSolver) -> None:
     failures = judge(sc, f).failures
     assert any("contact with obstacle" in m and "lamp" in m for m in failures)
     assert any(m.startswith("executed clearance") for m in failures)
+
+
+def test_trim_still_tail_ends_where_the_path_ends_within_the_tolerance() -> None:
+    t = np.linspace(0.0, 20.0, 201)
+    s = 1.0 - np.exp(-t)  # moves, then creeps towards 1 for a long still tail
+    q = np.outer(s, np.linspace(0.5, 2.0, 7))
+    path = trim_still_tail(JointPath(t, q), 1e-5)
+    assert path.duration < 0.7 * t[-1]
+    np.testing.assert_array_equal(path.q[-1], q[-1])
+    np.testing.assert_array_equal(path.q[:-1], q[: path.q.shape[0] - 1])
+    k = path.q.shape[0] - 1
+    assert np.max(np.abs(q[k:] - q[-1])) <= 1e-5 < np.max(np.abs(q[k - 1] - q[-1]))
+    # A path still moving at its end is kept whole.
+    moving = trim_still_tail(JointPath(t, np.outer(t, np.ones(7))), 1e-5)
+    np.testing.assert_array_equal(moving.t, t)

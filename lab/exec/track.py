@@ -82,6 +82,28 @@ def retime(
     return JointPath(t * scale, q)
 
 
+def trim_still_tail(path: JointPath, tol_rad: float) -> JointPath:
+    """End ``path`` where all its remaining motion is within ``tol_rad`` of its last sample.
+
+    A DMP rollout runs to its settle time, long after the arm has stopped moving; following
+    that still tail costs simulated (and wall) time and measures nothing. The kept samples are
+    ``q[:k]`` plus the path's own last sample at ``t[k]``, where ``k`` is the first sample from
+    which every later one is within ``tol_rad`` (every joint) of the end: the trimmed path
+    ends exactly where the original does and deviates from it by at most ``tol_rad`` per joint
+    (its last segment's speed differs from the original's ``q[k-1] -> q[k]`` by at most
+    ``tol_rad`` over that segment's duration). A path that moves by more than ``tol_rad``
+    in its last segment is returned unchanged.
+    """
+    q = path.q
+    dev = np.max(np.abs(q - q[-1]), axis=1)
+    still = np.flatnonzero(np.maximum.accumulate(dev[::-1])[::-1] > tol_rad)
+    k = int(still[-1]) + 1 if still.size else 0
+    k = max(k, 1)
+    if k >= q.shape[0] - 1:
+        return path
+    return JointPath(path.t[: k + 1].copy(), np.vstack([q[:k], q[-1:]]))
+
+
 def straight_path(q0: np.ndarray, q1: np.ndarray, duration: float, n: int = 50) -> JointPath:
     """Smooth (minimum-jerk timed) joint interpolation from ``q0`` to ``q1``."""
     s = np.linspace(0.0, 1.0, n)
