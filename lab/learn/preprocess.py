@@ -130,7 +130,7 @@ def remove_spikes(
             score[~free] = -np.inf
             todo &= free
             if todo.any():
-                score[todo] = _score(fit, Z, excl, runs[todo], int(neighbours))
+                score[todo] = _score(fit, Z, excl, runs[todo], int(neighbours), thr)
             j = int(np.argmax(score))
             if not score[j] > thr:
                 break
@@ -155,34 +155,45 @@ def remove_spikes(
 
 
 def _score(
-    fit: _LocalFit, Z: np.ndarray, excl: np.ndarray, members: np.ndarray, neighbours: int
+    fit: _LocalFit,
+    Z: np.ndarray,
+    excl: np.ndarray,
+    members: np.ndarray,
+    neighbours: int,
+    above: float = 0.0,
 ) -> np.ndarray:
     """Spike score of each candidate run ``members[k]`` (m, width; consecutive indices, a
     shorter run padded by repeating its last) of standardised ``Z``: mean squared residual
     per channel of the run (~1 for noise) over the same figure at the ``neighbours`` samples
-    on each side (with the run left out too), the latter floored at 1. All fits in one batch."""
+    on each side (with the run left out too), the latter floored at 1. The neighbours are
+    fitted only for runs whose own figure exceeds ``above`` (the others get that upper bound
+    of their score)."""
     n, d = Z.shape
-    m = members.shape[0]
-    first, last = members[:, 0], members[:, -1]
-    owner, pos, drop, centre = [np.arange(m)], [members], [members[:, :1]], [(first + last) // 2]
-    for j in [first - o for o in range(1, neighbours + 1)] + [
-        last + o for o in range(1, neighbours + 1)
+    r, q = fit.residual(Z, members, excl, members, (members[:, 0] + members[:, -1]) // 2)
+    score = (r * r).sum(axis=1) / (q * d)
+    sel = np.flatnonzero(score > above)
+    if not sel.size:
+        return score
+    mem = members[sel]
+    exs = excl if excl.ndim == 1 else excl[sel]
+    owner, pos, drop = [], [], []
+    for j in [mem[:, 0] - o for o in range(1, neighbours + 1)] + [
+        mem[:, -1] + o for o in range(1, neighbours + 1)
     ]:
         ok = (j >= 0) & (j < n)
-        ok[ok] &= ~(excl[j[ok]] if excl.ndim == 1 else excl[np.flatnonzero(ok), j[ok]])
-        jk = j[ok]
+        ok[ok] &= ~(exs[j[ok]] if excl.ndim == 1 else exs[np.flatnonzero(ok), j[ok]])
         owner.append(np.flatnonzero(ok))
-        pos.append(np.repeat(jk[:, None], members.shape[1], axis=1))
-        drop.append(jk[:, None])
-        centre.append(jk)
-    owner_a = np.concatenate(owner)
-    drop_a = np.column_stack([members[owner_a], np.concatenate(drop)])
-    ex = excl if excl.ndim == 1 else excl[owner_a]
-    r, q = fit.residual(Z, np.concatenate(pos), ex, drop_a, np.concatenate(centre))
-    t2 = (r * r).sum(axis=1) / (q * d)
-    ref = np.bincount(owner_a[m:], weights=t2[m:], minlength=m)
-    cnt = np.bincount(owner_a[m:], minlength=m)
-    return t2[:m] / np.maximum(ref / np.maximum(cnt, 1), 1.0)
+        pos.append(j[ok])
+    own = np.concatenate(owner)
+    if not own.size:
+        return score
+    jk = np.concatenate(pos)
+    drop = np.column_stack([mem[own], jk])
+    rj, qj = fit.residual(Z, jk[:, None], exs if excl.ndim == 1 else exs[own], drop, jk)
+    ref = np.bincount(own, weights=(rj * rj).sum(axis=1) / (qj * d), minlength=sel.size)
+    cnt = np.bincount(own, minlength=sel.size)
+    score[sel] /= np.maximum(ref / np.maximum(cnt, 1), 1.0)
+    return score
 
 
 class _LocalFit:
@@ -216,10 +227,9 @@ class _LocalFit:
         off = pos - start[:, None]  # (m, kp)
         # the maps depend only on the keep pattern and the offsets: solve each distinct one once
         bits = int(w).bit_length()
-        if w + bits * off.shape[1] <= 62:
-            code = keep.astype(np.int64) @ (np.int64(1) << np.arange(w, dtype=np.int64))
-            for k in range(off.shape[1]):
-                code |= off[:, k].astype(np.int64) << (w + bits * k)
+        if w + bits * off.shape[1] <= 52:
+            # exact in a double below 2**53 (a float matmul is faster than an integer one)
+            code = keep @ 2.0 ** np.arange(w) + off @ 2.0 ** (w + bits * np.arange(off.shape[1]))
             _, first, inv = np.unique(code, return_index=True, return_inverse=True)
         else:
             first, inv = np.arange(len(pos)), np.arange(len(pos))
