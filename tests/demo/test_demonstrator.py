@@ -177,8 +177,9 @@ def _glitch_events(demo) -> int:
 
 @pytest.mark.parametrize("name", ["bolt_m30_nylon", "bottle_cap"], ids=["bolt_m30", "cap"])
 def test_glitch_counts_in_range(name, scenario, default_demos):
-    """Twist demonstrations (slow enough that a running median sees a 5 mm jump; on the fast
-    approach a glitch can be smaller than one sample's motion, see the next test)."""
+    """Twist demonstrations (slow enough that this running-median count sees a 5 mm jump; on
+    the fast approach a glitch can be smaller than one sample's motion, so the approach is
+    covered by the ground-truth tests below)."""
     lo, hi = scenario(name).demonstrator.glitches
     counts = [_glitch_events(x) for x in default_demos(name).twist]
     assert all(lo <= k <= hi for k in counts)
@@ -202,9 +203,9 @@ def test_glitches_only_in_the_record(scenario, small, variant):
 @pytest.mark.parametrize("name", ["bolt_m30_nylon", "bottle_cap"], ids=["bolt_m30", "cap"])
 def test_spike_removal_finds_the_glitches(name, default_demos):
     """The learner's spike removal (lab.learn.preprocess.remove_spikes) on pose6: recall and
-    precision >= 0.9 over the twist demonstrations of the scenario's own seed."""
+    precision >= 0.9 over the approach and twist demonstrations of the scenario's own seed."""
     tp = fp = fn = 0
-    for demo in default_demos(name).twist:
+    for demo in default_demos(name).all():
         truth = set(demo.truth["glitch_indices"])
         found = set(np.flatnonzero(remove_spikes(demo.pose6()).mask).tolist())
         tp, fp, fn = tp + len(truth & found), fp + len(found - truth), fn + len(truth - found)
