@@ -34,7 +34,7 @@ from lab.learn import (
     select_by_bic,
     unwrap_angles,
 )
-from lab.learn.dtw import dtw_batch, standardise
+from lab.learn.dtw import dtw_batch, dtw_batch_numpy, standardise
 
 REPEAT = 5
 
@@ -129,6 +129,7 @@ def main() -> None:
         Z = (np.stack(cut) - mu) / sd
         ref = Z.mean(axis=0)
         out["dtw_10_paths"] = best_ms(lambda: dtw_batch(Z, ref))
+        out["dtw_10_paths_numpy_reference"] = best_ms(lambda: dtw_batch_numpy(Z, ref))
         from dtaidistance import dtw_ndim
 
         out["ref_dtaidistance_10_paths"] = best_ms(

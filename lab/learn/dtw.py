@@ -4,7 +4,10 @@ Local cost: squared Euclidean distance between (standardised) samples; the path 
 its sum; the reported cost is the square root of that sum (dtaidistance's ``dtw_ndim``
 convention, so costs compare one to one). Optional Sakoe-Chiba window ``|i - j| <= window``.
 
-The forward pass is vectorised per row: ``D[i, j] = min(a_j, D[i, j-1] + c_ij)`` with
+The warping paths come from dtaidistance's C implementation (``warping_path_fast`` with
+``use_ndim``: ~10x faster than numpy here); :func:`dtw_batch_numpy` is our own numpy version,
+kept as the reference the tests hold it to (same costs, same paths). Its forward pass is
+vectorised per row: ``D[i, j] = min(a_j, D[i, j-1] + c_ij)`` with
 ``a_j = c_ij + min(D[i-1, j-1], D[i-1, j])`` is a running minimum of ``a_k - S_k`` plus the
 prefix sum ``S_j`` of the row costs (``np.minimum.accumulate``), batched over sequences.
 """
@@ -14,8 +17,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from dtaidistance import dtw as _dtai
 
-__all__ = ["align_to_reference", "dtw_batch", "dtw_path", "standardise"]
+__all__ = ["align_to_reference", "dtw_batch", "dtw_batch_numpy", "dtw_path", "standardise"]
 
 
 def _check(a: np.ndarray, name: str) -> np.ndarray:
@@ -35,6 +39,22 @@ def standardise(seqs: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     return mu, np.where(sd > 1e-12, sd, 1.0)
 
 
+def _batch_args(
+    A: np.ndarray, b: np.ndarray, window: int | None
+) -> tuple[np.ndarray, np.ndarray, int | None]:
+    A = np.asarray(A, dtype=float)
+    b = _check(b, "dtw b")
+    if A.ndim != 3 or A.shape[2] != b.shape[1]:
+        raise ValueError(f"dtw A must be (p, n, {b.shape[1]}), got {A.shape}")
+    if window is not None:
+        window = int(window)
+        if window < abs(A.shape[1] - b.shape[0]):
+            raise ValueError(
+                f"dtw window {window} < |n - m| = {abs(A.shape[1] - b.shape[0])}: no path exists"
+            )
+    return A, b, window
+
+
 def dtw_batch(
     A: np.ndarray, b: np.ndarray, window: int | None = None
 ) -> tuple[np.ndarray, list[np.ndarray]]:
@@ -43,16 +63,28 @@ def dtw_batch(
     Returns costs (p,) and paths, each (L, 2) int pairs ``(i, j)`` from (0, 0) to
     (n-1, m-1). No standardisation here (see :func:`dtw_path`).
     """
-    A = np.asarray(A, dtype=float)
-    b = _check(b, "dtw b")
-    if A.ndim != 3 or A.shape[2] != b.shape[1]:
-        raise ValueError(f"dtw A must be (p, n, {b.shape[1]}), got {A.shape}")
+    A, b, window = _batch_args(A, b, window)
+    # dtaidistance's window counts the diagonal itself: |i - j| < window.
+    kw = {} if window is None else {"window": window + 1}
+    b_c = np.ascontiguousarray(b)
+    found = [
+        _dtai.warping_path_fast(
+            np.ascontiguousarray(a), b_c, use_ndim=True, include_distance=True, **kw
+        )
+        for a in A
+    ]
+    paths = [np.asarray(path, dtype=int) for path, _ in found]
+    costs = np.array([cost for _, cost in found], dtype=float)
+    return costs, paths
+
+
+def dtw_batch_numpy(
+    A: np.ndarray, b: np.ndarray, window: int | None = None
+) -> tuple[np.ndarray, list[np.ndarray]]:
+    """:func:`dtw_batch` in numpy (the reference implementation; same arguments, results)."""
+    A, b, window = _batch_args(A, b, window)
     p, n, _ = A.shape
     m = b.shape[0]
-    if window is not None:
-        window = int(window)
-        if window < abs(n - m):
-            raise ValueError(f"dtw window {window} < |n - m| = {abs(n - m)}: no path exists")
     # local costs c[p, i, j]
     c = (
         np.einsum("pid,pid->pi", A, A)[:, :, None]

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from lab.learn.dtw import align_to_reference, dtw_batch, dtw_path
+from lab.learn.dtw import align_to_reference, dtw_batch, dtw_batch_numpy, dtw_path
 
 
 @pytest.mark.parametrize(("n", "m"), [(40, 40), (40, 55), (75, 60)])
@@ -60,3 +60,16 @@ def test_align_recovers_a_time_warp():
     assert np.abs(warped[2] - ref).max() > 0.3
     mean_aligned = align_to_reference(warped)  # reference = the mean, iterated
     assert len(mean_aligned) == 3 and mean_aligned[0].shape == (80, 2)
+
+
+@pytest.mark.parametrize("window", [None, 3, 12], ids=["free", "w3", "w12"])
+def test_c_backend_equals_our_numpy_reference(window):
+    """dtw_batch takes its paths from dtaidistance's C code; our numpy version must agree."""
+    rng = np.random.default_rng(11 if window is None else window)
+    A = np.cumsum(rng.normal(size=(6, 75, 6)), axis=1)
+    b = A.mean(axis=0) + rng.normal(scale=0.3, size=(75, 6))
+    costs_c, paths_c = dtw_batch(A, b, window)
+    costs_np, paths_np = dtw_batch_numpy(A, b, window)
+    np.testing.assert_allclose(costs_c, costs_np, rtol=1e-12)
+    for pc, pn in zip(paths_c, paths_np, strict=True):
+        np.testing.assert_array_equal(pc, pn)
