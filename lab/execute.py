@@ -226,6 +226,7 @@ def _follow(run: Runner, path: JointPath, hold_s: float = 0.0, steps: int | None
     """Follow ``path`` then hold its end: ``steps`` steps (default: its duration + ``hold_s``)."""
     n = math.ceil((path.duration + hold_s) / run.dt) if steps is None else steps
     Q, V = path.dense(run.dt, n)
+    Q, V = Q.tolist(), V.tolist()
     for i in range(n):
         run.command_arm(Q[i], V[i])
         run.step()
@@ -252,9 +253,9 @@ def _trimmed_approach(
 
 
 def _hold(run: Runner, q: np.ndarray, seconds: float) -> None:
-    zero = np.zeros(7)
+    # A motor target persists until changed: command once, then step.
+    run.command_arm(q, np.zeros(7))
     for _ in range(round(seconds / run.dt)):
-        run.command_arm(q, zero)
         run.step()
 
 
@@ -263,9 +264,9 @@ def _close(run: Runner, scenario: Scenario, q_hold: np.ndarray) -> float:
     F = scenario.grasp.force_n
     zero = np.zeros(7)
     run.command_fingers_velocity(-scenario.grasp.close_speed_m_s, F)
+    run.command_arm(q_hold, zero)  # held (the target persists until changed)
     stalled = 0
     for _ in range(int(CLOSE_TIMEOUT_S / run.dt)):
-        run.command_arm(q_hold, zero)
         run.step()
         if run.world.steps % CLOSE_CHECK_EVERY:
             continue
@@ -279,7 +280,6 @@ def _close(run: Runner, scenario: Scenario, q_hold: np.ndarray) -> float:
     forces = []
     n = int(SQUEEZE_S / run.dt)
     for i in range(n):
-        run.command_arm(q_hold, zero)
         run.step()
         if i >= n // 2:
             forces.append(0.5 * sum(run.pad_forces()))
@@ -380,12 +380,11 @@ def _execute(
     path = retime(plan.approach_t, q_path, r.max_speed, APPROACH_SPEED_FRACTION)
     _follow(run, *_trimmed_approach(path, run.dt, sample_every))
     begin("settle", FREE_SOLVER_ITERATIONS)
-    zero = np.zeros(7)
+    run.command_arm(q_path[-1], np.zeros(7))
     still = 0
     for _ in range(int(SETTLE_MAX_S / run.dt)):
-        run.command_arm(q_path[-1], zero)
-        _, v = run.step()
-        still = still + 1 if float(np.max(np.abs(v))) < SETTLE_SPEED else 0
+        states = run.step()
+        still = still + 1 if max(abs(x[1]) for x in states) < SETTLE_SPEED else 0
         if still * run.dt >= SETTLE_HOLD_S:
             break
     y_end, _ = r.tcp_pose()

@@ -302,3 +302,24 @@ def test_trim_still_tail_ends_where_the_path_ends_within_the_tolerance() -> None
     # A path still moving at its end is kept whole.
     moving = trim_still_tail(JointPath(t, np.outer(t, np.ones(7))), 1e-5)
     np.testing.assert_array_equal(moving.t, t)
+
+
+def test_bounded_clearance_query_equals_the_unbounded_one(ik: IKSolver) -> None:
+    from lab.exec.runner import CLEARANCE_RANGE_M, Runner
+
+    sc = scenario("faucet_obstacle")
+    _, q = short_approach(sc, ik, drop_m=0.3)
+    client = pb.connect(pb.DIRECT)
+    try:
+        world = build_world(sc, client)
+        run = Runner(world)
+        (lamp,) = world.obstacles.values()
+        for qi in q[::3]:
+            world.robot.set_arm(qi)
+            pb.performCollisionDetection(physicsClientId=client)
+            pts = pb.getClosestPoints(
+                world.robot.body, lamp, CLEARANCE_RANGE_M, physicsClientId=client
+            )
+            assert run._clearance_to(lamp) == min((p[8] for p in pts), default=CLEARANCE_RANGE_M)
+    finally:
+        pb.disconnect(client)

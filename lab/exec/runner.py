@@ -12,6 +12,8 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from itertools import chain
+from operator import itemgetter
 
 import numpy as np
 import pybullet as pb
@@ -26,6 +28,10 @@ ARM_POSITION_GAIN = 0.3
 ARM_VELOCITY_GAIN = 1.0
 #: Clearance queries look this far [m]; farther counts as this value.
 CLEARANCE_RANGE_M = 0.5
+#: Joint states buffered before they are folded into the peaks.
+REDUCE_BLOCK = 512
+#: Position, velocity and applied torque of one ``getJointStates`` entry.
+_QVT = itemgetter(0, 1, 3)
 TRACE_KEYS = (
     "sim_time",
     "q",
@@ -84,8 +90,9 @@ class Runner:
     _log: list = field(default_factory=list)
     _k: int = 0
     _physics: float = 0.0
-    _nbuf: int = 0
-    _buf: np.ndarray = field(default_factory=lambda: np.empty((512, 21)))
+    _raw: list = field(default_factory=list)
+    _arm_cmd: tuple = (None, None)
+    _nearest_link: dict[int, int | None] = field(default_factory=dict)
     _rows: dict[str, list] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -105,16 +112,25 @@ class Runner:
         self._wall0 = time.perf_counter()
 
     # -- commands -----------------------------------------------------------------------------
-    def command_arm(self, q: np.ndarray, v: np.ndarray) -> None:
-        """Position motors at the data-sheet torque limits, with velocity feed-forward."""
+    def command_arm(self, q: np.ndarray | list, v: np.ndarray | list) -> None:
+        """Position motors at the data-sheet torque limits, with velocity feed-forward.
+
+        ``q``, ``v`` (7,) rad, rad/s (arrays or lists). A motor target persists until it is
+        changed, so a command equal to the last one (a hold) is not sent again.
+        """
+        ql = q.tolist() if isinstance(q, np.ndarray) else q
+        vl = v.tolist() if isinstance(v, np.ndarray) else v
+        if ql == self._arm_cmd[0] and vl == self._arm_cmd[1]:
+            return
+        self._arm_cmd = (ql, vl)
         if self.bench:
-            self._log.append((self.world.steps, "arm", (q.copy(), v.copy())))
+            self._log.append((self.world.steps, "arm", (np.array(ql), np.array(vl))))
         pb.setJointMotorControlArray(
             self.r.body,
             self.r.arm,
             pb.POSITION_CONTROL,
-            targetPositions=q.tolist(),
-            targetVelocities=v.tolist(),
+            targetPositions=ql,
+            targetVelocities=vl,
             forces=self.forces,
             positionGains=self.kp,
             velocityGains=self.kd,
@@ -166,6 +182,7 @@ class Runner:
     # -- stepping ------------------------------------------------------------------------------
     def begin(self, phase: str) -> None:
         self._close_phase()
+        self._arm_cmd = (None, None)  # each phase sends its first arm command (bench replay)
         self.phase = phase
         self._phase_t0 = self.t
         self._phase_w0 = time.perf_counter()
@@ -178,14 +195,20 @@ class Runner:
             self._log = []
 
     def _reduce(self) -> None:
-        """Fold the per-step buffer into the peaks (speed, torque) and the joint range."""
-        b = self._buf[: self._nbuf]
-        if b.shape[0]:
+        """Fold the buffered joint states into the peaks (speed, torque) and the joint range."""
+        raw = self._raw
+        if raw:
+            n = len(raw)
+            b = np.fromiter(
+                chain.from_iterable(chain.from_iterable(map(_QVT, s) for s in raw)),
+                dtype=float,
+                count=21 * n,
+            ).reshape(n, 21)
             np.maximum(self.peak_torque, np.abs(b[:, 2::3]).max(axis=0), out=self.peak_torque)
             np.maximum(self.peak_speed, np.abs(b[:, 1::3]).max(axis=0), out=self.peak_speed)
             np.minimum(self.q_min, b[:, 0::3].min(axis=0), out=self.q_min)
             np.maximum(self.q_max, b[:, 0::3].max(axis=0), out=self.q_max)
-        self._nbuf = 0
+            raw.clear()
 
     def _close_phase(self) -> None:
         if hasattr(self, "_phase_t0"):
@@ -254,31 +277,33 @@ class Runner:
         self._close_phase()
         del self._phase_t0
 
-    def step(self) -> tuple[np.ndarray, np.ndarray]:
-        """One physics step; returns the arm's measured q and qdot (7,) (views, valid one step)."""
+    def step(self) -> tuple:
+        """One physics step; returns the arm's joint states (``getJointStates``, valid one step).
+
+        Per step only the raw states are kept (a list append); speeds, torques and positions
+        are folded into the peaks and the joint range per block of steps (``_reduce``).
+        """
         t0 = time.perf_counter()
         self.world.step()
         self._physics += time.perf_counter() - t0
         self.t += self.dt
         states = pb.getJointStates(self.r.body, self.r.arm, physicsClientId=self.c)
-        # Every step into a buffer (one numpy assignment); peaks are reduced per block.
-        row = self._buf[self._nbuf]
-        row[:] = [x for s in states for x in (s[0], s[1], s[3])]
-        self._nbuf += 1
-        if self._nbuf == self._buf.shape[0]:
+        raw = self._raw
+        raw.append(states)
+        if len(raw) == REDUCE_BLOCK:
             self._reduce()
-        q, v = row[0::3], row[1::3]
         self._k += 1
         if self._k % self.sample_every == 0:
-            tau = row[2::3]
-            self.sample(q, tau)
-        return q, v
+            self.sample(states)
+        return states
 
     # -- measurements --------------------------------------------------------------------------
-    def tcp_yaw(self) -> tuple[float, np.ndarray, np.ndarray]:
-        pos, xyzw = self.r.tcp_pose()
+    def tcp_yaw(self, xyzw: np.ndarray | None = None) -> float:
+        """Yaw of the TCP about the object axis [rad]; ``xyzw`` the TCP orientation if read."""
+        if xyzw is None:
+            _, xyzw = self.r.tcp_pose()
         R = np.array(pb.getMatrixFromQuaternion(xyzw.tolist())).reshape(3, 3)
-        return tcp_yaw_in_object(self.T_obj, R), pos, xyzw
+        return tcp_yaw_in_object(self.T_obj, R)
 
     def pad_forces(self) -> tuple[float, float]:
         """Normal force [N] on the object from each pad (summed over the contact points)."""
@@ -313,7 +338,7 @@ class Runner:
             pb.performCollisionDetection(physicsClientId=self.c)
 
     def start_grip(self) -> None:
-        psi, _, _ = self.tcp_yaw()
+        psi = self.tcp_yaw()
         self.grip = GripState(psi, self.world.object_angle(), psi, psi)
 
     def end_grip(self) -> float:
@@ -325,11 +350,11 @@ class Runner:
         self.grip = None
         return peak
 
-    def _update_slip(self) -> float:
+    def _update_slip(self, xyzw: np.ndarray | None = None) -> float:
         g = self.grip
         if g is None:
             return 0.0
-        raw, _, _ = self.tcp_yaw()
+        raw = self.tcp_yaw(xyzw)
         d = raw - g.last_psi
         g.psi += math.atan2(math.sin(d), math.cos(d))
         g.last_psi = raw
@@ -337,11 +362,12 @@ class Runner:
         g.peak_abs_slip = max(g.peak_abs_slip, abs(slip))
         return slip
 
-    def sample(self, q: np.ndarray, tau: np.ndarray) -> None:
+    def sample(self, states: tuple) -> None:
+        """Trace sample and the sampled figures; ``states`` is this step's arm joint states."""
         w = self.world
         rows = self._rows
-        slip = self._update_slip()
         pos, xyzw = self.r.tcp_pose()
+        slip = self._update_slip(xyzw)
         fingers = pb.getJointStates(self.r.body, self.r.fingers, physicsClientId=self.c)
         angle = w.object_angle() - self.theta_start
         self.max_abs_angle = max(self.max_abs_angle, abs(angle))
@@ -350,8 +376,7 @@ class Runner:
             self.end_stop = True
         near = math.inf
         for body, name in self._obstacle_names.items():
-            pts = pb.getClosestPoints(self.r.body, body, CLEARANCE_RANGE_M, physicsClientId=self.c)
-            d = min((p[8] for p in pts), default=CLEARANCE_RANGE_M)
+            d = self._clearance_to(body)
             self.clearance[name] = min(self.clearance[name], d)
             near = min(near, d)
             for p in pb.getContactPoints(bodyA=body, physicsClientId=self.c):
@@ -361,17 +386,39 @@ class Runner:
         if self.grip is not None or self.phase in ("close", "regrip"):
             grip = 0.5 * sum(self.pad_forces())
         rows["sim_time"].append(self.t)
-        rows["q"].append(q.copy())
+        rows["q"].append([x[0] for x in states])
         rows["fingers"].append((fingers[0][0], fingers[1][0]))
         rows["tcp_pos"].append(pos)
         rows["tcp_xyzw"].append(xyzw)
         rows["object_angle"].append(angle)
         rows["object_advance"].append(w.object_advance() - self.adv_start)
         rows["slip"].append(slip)
-        rows["joint_torque"].append(tau.copy())
+        rows["joint_torque"].append([x[3] for x in states])
         rows["grip_force"].append(grip)
         rows["clearance"].append(near)
         rows["phase"].append(PHASES.index(self.phase))
+
+    def _clearance_to(self, body: int) -> float:
+        """Exact distance [m] from the robot to obstacle ``body`` (farther: ``CLEARANCE_RANGE_M``).
+
+        One ``getClosestPoints`` over every robot link within 0.5 m costs a GJK per link
+        (~100-190 µs against a convex obstacle). The link that was nearest at the last sample
+        gives an upper bound ``u`` (one GJK); the whole-robot query limited to ``u`` then runs
+        the narrow phase only for links whose bounding boxes come within ``u``, and returns
+        every pair closer than ``u``: the minimum is the same as the unbounded query's.
+        """
+        c, robot = self.c, self.r.body
+        u = CLEARANCE_RANGE_M
+        link = self._nearest_link.get(body)
+        if link is not None:
+            pts = pb.getClosestPoints(robot, body, u, linkIndexA=link, physicsClientId=c)
+            u = min((p[8] for p in pts), default=u)
+        d = u
+        for p in pb.getClosestPoints(robot, body, u, physicsClientId=c):
+            if p[8] < d:
+                d, link = p[8], p[3]
+        self._nearest_link[body] = link
+        return d
 
     def trace(self) -> Trace:
         r = self._rows
