@@ -124,7 +124,7 @@ class Runner:
             return
         self._arm_cmd = (ql, vl)
         if self.bench:
-            self._log.append((self.world.steps, "arm", (np.array(ql), np.array(vl))))
+            self._log.append((self.world.steps, "arm", (ql, vl)))
         pb.setJointMotorControlArray(
             self.r.body,
             self.r.arm,
@@ -137,13 +137,14 @@ class Runner:
             physicsClientId=self.c,
         )
 
-    def command_arm_raw(self, q: np.ndarray, v: np.ndarray) -> None:
+    def command_arm_raw(self, q: list, v: list) -> None:
+        """The arm command without bookkeeping (bench loops); ``q``, ``v`` lists of 7."""
         pb.setJointMotorControlArray(
             self.r.body,
             self.r.arm,
             pb.POSITION_CONTROL,
-            targetPositions=q.tolist(),
-            targetVelocities=v.tolist(),
+            targetPositions=q,
+            targetVelocities=v,
             forces=self.forces,
             positionGains=self.kp,
             velocityGains=self.kd,
@@ -233,7 +234,7 @@ class Runner:
         thread = self.world.thread
         saved = dict(vars(thread))
         pb.restoreState(self._bench_state, physicsClientId=self.c)
-        self.command_arm_raw(self._bench_q, np.zeros(7))
+        self.command_arm_raw(self._bench_q.tolist(), [0.0] * 7)
         t0 = time.perf_counter()
         for _ in range(n):
             pb.stepSimulation(physicsClientId=self.c)
