@@ -29,6 +29,8 @@ MAX_STEP_RAD = 0.5
 #: the band LIMIT_BAND_RAD before the limit (small, so neighbours stay close).
 LIMIT_GAIN = 0.1
 LIMIT_BAND_RAD = np.radians(15.0)
+#: TCP motion between waypoints (m) at and above which the null-space push acts in full.
+NULL_PUSH_STEP_M = 1e-3
 #: Newton iterations for the first waypoint (it may start far from a given q_start).
 FIRST_ITERATIONS = 30
 #: Batch polishing iterations after the predictor pass.
@@ -164,7 +166,11 @@ def solve_paths(
         # Redundancy: inside LIMIT_BAND_RAD of a limit, move away from it in the null space
         # (gradient projection), so the seventh degree of freedom keeps the joints off limits.
         excess = np.maximum(np.abs(q - mid) - (half - LIMIT_BAND_RAD), 0.0)
-        q = q + _step(J, e, -LIMIT_GAIN * np.sign(q - mid) * excess)
+        # The push moves with the path: where the TCP stands still (the DMP's settling tail)
+        # it fades out, so the arm does not creep in the null space while the tool is at rest.
+        moved = np.linalg.norm(P[:, i] - P[:, i - 1], axis=1) / NULL_PUSH_STEP_M
+        fade = np.minimum(1.0, moved)[:, None]
+        q = q + _step(J, e, -LIMIT_GAIN * fade * np.sign(q - mid) * excess)
         Q[:, i] = q
     flat = _newton(
         model, Q.reshape(K * W, 7), P.reshape(-1, 3), Rt.reshape(-1, 3, 3), POLISH_ITERATIONS
