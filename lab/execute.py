@@ -53,7 +53,6 @@ __all__ = [
     "Trace",
     "execute",
     "ideal_twist",
-    "transfer_twist",
 ]
 
 #: Peak joint speed of the retimed approach, as a fraction of each data-sheet limit.
@@ -95,8 +94,8 @@ class ExecutionPlan:
     ``approach_t (n,)`` s and ``approach_q (n,7)`` rad: the selected candidate's joint path from
     the checker, ending at the pre-grasp. ``twist_T (m,4,4)`` TCP poses in the base frame of
     the learned twist already transferred to this object's start pose (paper Eq. 12, see
-    :func:`transfer_twist`), ``twist_t (m,)`` s. ``approach_goal`` (3,) m is ``g`` of Eq. 11
-    (default: the scenario's pre-grasp position). ``allow_regrasp=False`` makes a turn beyond
+    :func:`lab.learn.transfer.transfer_rigid`), ``twist_t (m,)`` s. ``approach_goal`` (3,) m
+    is ``g`` of Eq. 11 (default: the scenario's pre-grasp position). ``allow_regrasp=False`` makes a turn beyond
     A7's range a rejected plan instead of a regrasp plan.
     """
 
@@ -131,26 +130,6 @@ class Execution:
 # ---------------------------------------------------------------------------------------------
 # Twist curves
 # ---------------------------------------------------------------------------------------------
-def transfer_twist(
-    T_taught: np.ndarray, T_start_taught: np.ndarray, T_start_new: np.ndarray
-) -> np.ndarray:
-    """Paper Eq. 12 as a rigid transform: ``T_new(t) = T_start,new · T_start,taught⁻¹ · T(t)``.
-
-    ``T_taught (m,4,4)`` TCP poses of the learned twist (base frame, as demonstrated on the
-    teaching copy of the task); returns ``(m,4,4)`` for the real object.
-    """
-    D = T_start_new @ np.linalg.inv(T_start_taught)
-    return np.einsum("ij,njk->nik", D, np.asarray(T_taught, dtype=float))
-
-
-def poses_to_matrices(position: np.ndarray, quat_xyzw: np.ndarray) -> np.ndarray:
-    """``(m,3)`` m + ``(m,4)`` xyzw -> ``(m,4,4)``."""
-    T = np.tile(np.eye(4), (len(position), 1, 1))
-    T[:, :3, :3] = Rotation.from_quat(quat_xyzw).as_matrix()
-    T[:, :3, 3] = position
-    return T
-
-
 def ideal_twist(
     scenario: Scenario,
     turn_deg: float | None = None,

@@ -17,7 +17,8 @@ from scipy.spatial.transform import Rotation
 from lab import catalog
 from lab.exec.track import JointPath, peak_speed, retime, trim_still_tail
 from lab.exec.twist import TwistProfile, axis_kinematics, plan_twist, profile_from_curve
-from lab.execute import Execution, ExecutionPlan, execute, ideal_twist, transfer_twist
+from lab.execute import Execution, ExecutionPlan, execute, ideal_twist
+from lab.learn.transfer import transfer_rigid
 from lab.paths import SCENARIO_DIR
 from lab.scenario import Scenario, load_scenario
 from lab.sim.ik import IKSolver
@@ -148,14 +149,14 @@ def test_plan_time_a7_check(
         assert any("A7 would need" in r and "regrasp" in r for r in res.reasons)
 
 
-def test_transfer_twist_is_the_rigid_eq12_transform() -> None:
+def test_ideal_twist_moves_back_onto_its_start_by_the_eq12_transfer() -> None:
     sc = scenario("bolt_m30_nylon")
     _, T = ideal_twist(sc)
     T_taught_start = T[0].copy()
     T_taught_start[:3, 3] += [0.02, -0.03, 0.0]
     shifted = T.copy()
     shifted[:, :3, 3] += [0.02, -0.03, 0.0]
-    back = transfer_twist(shifted, T_taught_start, T[0])
+    back = transfer_rigid(T[0], T_taught_start, shifted)
     np.testing.assert_allclose(back, T, atol=1e-12)
 
 
