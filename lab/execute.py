@@ -95,8 +95,8 @@ class ExecutionPlan:
     the checker, ending at the pre-grasp. ``twist_T (m,4,4)`` TCP poses in the base frame of
     the learned twist already transferred to this object's start pose (paper Eq. 12, see
     :func:`lab.learn.transfer.transfer_rigid`), ``twist_t (m,)`` s. ``approach_goal`` (3,) m
-    is ``g`` of Eq. 11 (default: the scenario's pre-grasp position). ``allow_regrasp=False`` makes a turn beyond
-    A7's range a rejected plan instead of a regrasp plan.
+    is ``g`` of Eq. 11 (default: the scenario's pre-grasp position). ``allow_regrasp=False``
+    makes a turn beyond A7's range a rejected plan instead of a regrasp plan.
     """
 
     approach_t: np.ndarray
