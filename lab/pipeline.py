@@ -208,7 +208,7 @@ class Learned:
 
 
 def _clean_pose6(X: np.ndarray) -> tuple[np.ndarray, int]:
-    """Hampel-filter a (n, 6) pose sequence (sensor glitches would wreck a DMP fit)."""
+    """Remove sensor glitches from a (n, 6) pose sequence (they would wreck a DMP fit)."""
     (remove_spikes,) = _need("lab.learn", "remove_spikes")
     res = remove_spikes(X)
     return res.X, int(res.n_replaced)
