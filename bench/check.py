@@ -1,7 +1,9 @@
 """Speed of the candidate checks: all six faucet candidates, IK included, printed as JSON.
 
 The six candidates are planned by ``lab.learn.plan_candidates`` from a DMP fitted on a
-minimum-jerk demonstration (start -> teaching pre-grasp), then checked at
+minimum-jerk demonstration (start -> teaching pre-grasp), around the obstacles grown as the
+pipeline grows them (``learner.obstacle_inflation_m``; ``--no-inflation`` for the bare ones),
+then checked at
 ``--waypoints`` waypoints each: warm-started IK, joint limits and speeds, certified FCL
 clearance, self-collision. ``cold_s`` includes building the robot model, the self-collision
 pair list and the scene; ``warm_s`` is the median of ``--repeats`` further calls. BLAS threads
@@ -25,13 +27,13 @@ from threadpoolctl import threadpool_limits
 
 from lab.learn.approach import plan_candidates
 from lab.learn.dmp import DMP
-from lab.learn.potentials import Superquadric
 from lab.paths import SCENARIO_DIR
+from lab.pipeline import superquadrics
 from lab.scenario import Scenario, load_scenario
 from lab.sim.ik import IKSolver
 
 
-def _candidates(sc: Scenario) -> dict:
+def _candidates(sc: Scenario, inflation_m: float) -> dict:
     T0, Tg = sc.T_base_start(), sc.T_base_pregrasp()
     t = np.arange(0.0, 4.5 + 1e-9, sc.demonstrator.sample_period_s)
     s = t / t[-1]
@@ -40,15 +42,7 @@ def _candidates(sc: Scenario) -> dict:
     cfg = sc.learner.dmp
     dmp = DMP(n_basis=cfg.n_basis, K=cfg.K, alpha_x=cfg.alpha_x, form=cfg.form)
     dmp.fit(t, T0[:3, 3] + mj[:, None] * (taught - T0[:3, 3]))
-    obstacles = [
-        Superquadric(
-            center=np.asarray(o.position_m),
-            semi_axes=np.asarray(o.semi_axes_m),
-            exponents=np.asarray(o.exponents),
-            rotation=o.matrix()[:3, :3],
-        )
-        for o in sc.obstacles
-    ]
+    obstacles = superquadrics(sc, grow_m=inflation_m)
     return plan_candidates(
         dmp, T0[:3, 3], Tg[:3, 3], obstacles, sc.learner.potentials.as_dicts(), cfg.dt
     )
@@ -59,13 +53,20 @@ def main() -> None:
     ap.add_argument("scenario", nargs="?", default=str(SCENARIO_DIR / "faucet_obstacle.yaml"))
     ap.add_argument("--waypoints", type=int, default=200)
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument(
+        "--no-inflation",
+        action="store_true",
+        help="plan around the bare obstacles: every candidate infeasible, so every start "
+        "branch is retried (the checker's worst case)",
+    )
     args = ap.parse_args()
     sc = load_scenario(Path(args.scenario))
     sc = sc.model_copy(
         update={"checks": sc.checks.model_copy(update={"waypoints": args.waypoints})}
     )
     with threadpool_limits(limits=1):
-        cands = _candidates(sc)
+        inflation = 0.0 if args.no_inflation else sc.learner.obstacle_inflation_m
+        cands = _candidates(sc, inflation)
         quat = Rotation.from_matrix(sc.T_base_start()[:3, :3]).as_quat()
         with IKSolver() as ik:
             from lab.check import check_candidates, select  # timed cold below
@@ -84,6 +85,7 @@ def main() -> None:
         "scenario": sc.name,
         "candidates": len(checks),
         "waypoints": args.waypoints,
+        "planning_inflation_m": inflation,
         "cold_s": round(cold, 4),
         "warm_s": round(statistics.median(warm), 4),
         "warm_all_s": [round(w, 4) for w in warm],
@@ -103,6 +105,7 @@ def main() -> None:
                 if c.min_clearance_time_s is None
                 else round(c.min_clearance_time_s, 2),
                 "peak_speed_ratio": round(c.peak_speed_ratio, 3),
+                "start_branch": c.start_branch,
                 "ik_max_residual_m": c.ik_max_residual_m,
                 "clearance_samples": c.clearance_samples,
                 "distance_queries": c.distance_queries,

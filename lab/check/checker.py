@@ -274,13 +274,14 @@ def check_candidates(
     P_arr, R_arr = np.stack(P), np.stack(R)
     q0 = _start_configurations(ik, P_arr[:, 0], R_arr[:, 0], q_start, checks.ik_tolerance_m)
     ctx = _Context(scenario, model, scene, kinds, limits, pairs, margin, ik)
+    tool = set(TOOL_LINKS) | ({_held_body(held_object).name} if held_object is not None else set())
     out = _check_branch(ctx, methods, candidates, tw, P_arr, R_arr, q0, branch=0)
     # The start posture fixes the arm's branch for the whole warm-started path (elbow, A1
     # forwards or reaching backwards past 170°): a path that fails on one branch may pass on
     # another. Retry the infeasible candidates from the other distinct start postures and keep
     # a feasible answer; the executor starts from the path's first configuration.
     for b, q_alt in enumerate(_alternative_starts(ik, P_arr, R_arr, q0, checks.ik_tolerance_m), 1):
-        retry = [k for k, m in enumerate(methods) if not out[m].feasible]
+        retry = [k for k, m in enumerate(methods) if _branch_may_help(out[m], tool)]
         if not retry:
             break
         sub_methods = [methods[k] for k in retry]
@@ -298,6 +299,18 @@ def check_candidates(
             if alt[m].feasible:
                 out[m] = alt[m]
     return out
+
+
+#: Bodies whose pose the TCP path alone fixes (on every arm branch).
+TOOL_LINKS = ("gripper_base", "finger_left", "finger_right", "tcp")
+
+
+def _branch_may_help(check: CandidateCheck, tool: set[str]) -> bool:
+    """An infeasible path is worth retrying on another arm branch unless the tool itself
+    collides: the tool's pose is the TCP path's, the same on every branch."""
+    if check.feasible:
+        return False
+    return check.collision_free or check.min_clearance_link not in tool
 
 
 @dataclass(frozen=True)
