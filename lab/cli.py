@@ -95,20 +95,14 @@ def _demos_dir(base: Path, scenario: Scenario) -> Path:
 
 
 def _load_demos(demos_dir: Path, scenario: Scenario) -> Any:
-    from lab.pipeline import StageMissing, _need
+    from lab.demo.files import load_demos
 
-    try:
-        (load_demos,) = _need("lab.demo.files", "load_demos")
-    except StageMissing as exc:
-        raise InputError(f"--demos: cannot read demonstration files ({exc})") from exc
     return load_demos(_demos_dir(demos_dir, scenario), scenario)
 
 
 def _demo_errors() -> tuple[type[BaseException], ...]:
-    try:
-        from lab.demo.files import DemoFileError  # type: ignore[import-not-found]
-    except ImportError:
-        return ()
+    from lab.demo.files import DemoFileError
+
     return (DemoFileError,)
 
 
@@ -289,13 +283,9 @@ def _cmd_demos(args: argparse.Namespace) -> int:
 
     Several scenarios go to ``DIR/<scenario>/``, the layout ``lab run --demos DIR`` reads.
     """
-    from lab.pipeline import StageMissing, _need
+    from lab.demo.cli import write_demos_command
 
     scenarios = [load_scenario(f, seed=args.seed) for f in args.scenarios]  # all checked first
-    try:
-        (write_demos_command,) = _need("lab.demo.cli", "write_demos_command")
-    except StageMissing as exc:
-        raise InputError(f"demos: {exc}") from exc
     code = 0
     for f, sc in zip(args.scenarios, scenarios, strict=True):
         out = args.out / sc.name if len(scenarios) > 1 else args.out

@@ -12,16 +12,16 @@ Why it is written this way:
   stage never shifts another stage's random stream.
 - The pipeline owns the PyBullet client of the run (connect/disconnect only; everything else
   that touches pybullet lives in ``lab/sim/`` and ``lab/execute.py``).
-- A stage that has not landed yet (its module or function is missing) is skipped and the report
-  says so under ``stages``; its figures stay ``null``. Nothing is faked: a run that could not be
-  judged is not a pass (``passed`` false, the reason under ``failures``).
+- A stage that cannot run (no feasible candidate to execute, an earlier stage that did not
+  run) is skipped and the report says so under ``stages``; its figures stay ``null``. Nothing is
+  faked: a run that could not be judged is not a pass (``passed`` false, the reason under
+  ``failures``).
 - The recorder is an observer: it gets a copy of what the stages produced, after the fact.
 """
 
 from __future__ import annotations
 
 import contextlib
-import importlib
 import time
 import traceback
 from collections.abc import Callable, Iterator
@@ -33,7 +33,22 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from lab import report as rep
+from lab.check import Body, Primitive, check_candidates, select
+from lab.demo.demonstrator import demonstrate
+from lab.execute import ExecutionPlan, execute
+from lab.learn import (
+    DMP,
+    QuaternionDMP,
+    Superquadric,
+    learn_twist,
+    plan_candidates,
+    poses_to_matrices,
+    remove_spikes,
+    transfer_rigid,
+)
 from lab.scenario import Scenario
+from lab.sim.world import build_world
+from lab.verdict import judge
 
 #: ``on_stage(scenario_name, stage, event)`` with event "start" | "done" | "skip" | "fail".
 StageCallback = Callable[[str, str, str], None]
@@ -43,25 +58,7 @@ RNG_ORDER = ("demonstrate", "learn", "check", "execute")
 
 
 class StageMissing(Exception):
-    """A stage's code is not in the package yet (reported as "did not run", not as a failure)."""
-
-
-def _need(module: str, *names: str) -> tuple[Any, ...]:
-    """Import ``names`` from ``module`` or raise :class:`StageMissing` when it has not landed.
-
-    Only a missing module/attribute counts as "not landed"; any other import error is a bug and
-    propagates.
-    """
-    try:
-        mod = importlib.import_module(module)
-    except ModuleNotFoundError as exc:
-        if exc.name and (module == exc.name or module.startswith(exc.name + ".")):
-            raise StageMissing(f"{module} is not available yet") from exc
-        raise
-    missing = [n for n in names if not hasattr(mod, n)]
-    if missing:
-        raise StageMissing(f"{module} has no {', '.join(missing)} yet")
-    return tuple(getattr(mod, n) for n in names)
+    """A stage cannot run (its input is missing): reported as "did not run" with the reason."""
 
 
 def demo_rng(scenario: Scenario) -> np.random.Generator:
@@ -105,7 +102,7 @@ class _State:
 
 
 class _Stages:
-    """Runs named stages with timing, progress events and "not landed yet" bookkeeping."""
+    """Runs named stages with timing, progress events and "did not run" bookkeeping."""
 
     def __init__(self, st: _State, on_stage: StageCallback | None) -> None:
         self.st = st
@@ -175,7 +172,6 @@ def _reachability(st: _State, ik: Any) -> None:
 
 def _demonstrate(st: _State, demos: Any, demos_source: str | None) -> None:
     if demos is None:
-        (demonstrate,) = _need("lab.demo.demonstrator", "demonstrate")
         demos = demonstrate(st.scenario, st.rngs["demonstrate"])
         demos_source = "scripted demonstrator"
     st.demos = demos
@@ -209,7 +205,6 @@ class Learned:
 
 def _clean_pose6(X: np.ndarray) -> tuple[np.ndarray, int]:
     """Remove sensor glitches from a (n, 6) pose sequence (they would wreck a DMP fit)."""
-    (remove_spikes,) = _need("lab.learn", "remove_spikes")
     res = remove_spikes(X)
     return res.X, int(res.n_replaced)
 
@@ -250,7 +245,6 @@ def superquadrics(scenario: Scenario, grow_m: float = 0.0) -> list[Any]:
     ``learner.obstacle_inflation_m`` (the tool envelope). The checker and the executor measure
     clearance on the real shapes.
     """
-    (Superquadric,) = _need("lab.learn", "Superquadric")
     return [
         Superquadric(
             center=np.asarray(o.position_m, dtype=float),
@@ -263,15 +257,6 @@ def superquadrics(scenario: Scenario, grow_m: float = 0.0) -> list[Any]:
 
 
 def _learn(st: _State) -> None:
-    DMP, QuaternionDMP, plan_candidates, learn_twist, transfer_rigid, poses_to_matrices = _need(
-        "lab.learn",
-        "DMP",
-        "QuaternionDMP",
-        "plan_candidates",
-        "learn_twist",
-        "transfer_rigid",
-        "poses_to_matrices",
-    )
     if st.demos is None:
         raise StageMissing("no demonstrations (the demonstrate stage did not run)")
     sc = st.scenario
@@ -396,7 +381,6 @@ def _physics(gui: bool) -> Iterator[int]:
 
 
 def _build_world(st: _State, client: int) -> Any:
-    (build_world,) = _need("lab.sim.world", "build_world")
     world = build_world(st.scenario, client)
     st.world_geometry = list(world.geometry)
     return world
@@ -407,7 +391,6 @@ def _static_bodies(geometry: list[Any]) -> list[Any]:
 
     The obstacles come from the scenario inside ``build_scene``; a convex shape keeps its mesh.
     """
-    Body, Primitive = _need("lab.check", "Body", "Primitive")
     out = []
     for g in geometry:
         if g.name.startswith("obstacle:"):
@@ -421,7 +404,6 @@ def _static_bodies(geometry: list[Any]) -> list[Any]:
 
 
 def _check(st: _State, ik: Any) -> None:
-    check_candidates, select = _need("lab.check", "check_candidates", "select")
     if st.learned is None:
         raise StageMissing("no candidates (the learn stage did not run)")
     L: Learned = st.learned
@@ -450,7 +432,6 @@ def _check(st: _State, ik: Any) -> None:
 
 
 def _execute(st: _State, world: Any, ik: Any) -> None:
-    execute, ExecutionPlan = _need("lab.execute", "execute", "ExecutionPlan")
     if st.selection is None:
         raise StageMissing("no checked plan (the check stage did not run)")
     if st.selection.method is None:
@@ -487,7 +468,6 @@ def _execute(st: _State, world: Any, ik: Any) -> None:
 
 
 def _verdict(st: _State) -> None:
-    (judge,) = _need("lab.verdict", "judge")
     if st.selection is not None and st.selection.method is None:
         return  # judged already: an infeasible plan is a failed verdict (DESIGN.md section 3)
     if st.execution is None:

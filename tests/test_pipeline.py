@@ -4,7 +4,6 @@ did not all run is reported as such (never a pass, no invented figures)."""
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -22,45 +21,6 @@ BOLT = SCENARIO_DIR / "bolt_m30_nylon.yaml"
 FAUCET = SCENARIO_DIR / "faucet_obstacle.yaml"
 
 
-@pytest.fixture
-def fake_pkg(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> str:
-    pkg = tmp_path / "fakestage"
-    pkg.mkdir()
-    (pkg / "__init__.py").write_text("")
-    (pkg / "good.py").write_text("def run():\n    return 1\n")
-    (pkg / "broken.py").write_text("import no_such_dependency_xyz\n")
-    monkeypatch.syspath_prepend(str(tmp_path))
-    yield "fakestage"
-    for m in [m for m in sys.modules if m.startswith("fakestage")]:
-        del sys.modules[m]
-
-
-def test_need_finds_landed_stage(fake_pkg: str) -> None:
-    (run,) = pl._need(f"{fake_pkg}.good", "run")
-    assert run() == 1
-
-
-@pytest.mark.parametrize(
-    ("module", "names", "match"),
-    [
-        ("missing_mod", ("run",), "is not available yet"),
-        ("good", ("run", "walk"), "has no walk yet"),
-    ],
-    ids=["module-missing", "function-missing"],
-)
-def test_need_reports_a_stage_that_has_not_landed(
-    fake_pkg: str, module: str, names: tuple[str, ...], match: str
-) -> None:
-    with pytest.raises(pl.StageMissing, match=match):
-        pl._need(f"{fake_pkg}.{module}", *names)
-
-
-def test_need_does_not_hide_a_broken_stage(fake_pkg: str) -> None:
-    """A stage whose own import fails is a bug, not "not landed"."""
-    with pytest.raises(ModuleNotFoundError, match="no_such_dependency_xyz"):
-        pl._need(f"{fake_pkg}.broken", "x")
-
-
 def _state():
     sc = load_scenario(BOLT)
     return pl._State(scenario=sc, rngs={}, report=rep.skeleton(sc))
@@ -73,13 +33,13 @@ def test_stage_bookkeeping() -> None:
     with stages.run("learn"):
         pass
     with stages.run("check"):
-        raise pl.StageMissing("lab.check is not available yet")
+        raise pl.StageMissing("no candidates (the learn stage did not run)")
     with pytest.raises(RuntimeError), stages.run("execute"):
         raise RuntimeError("boom")
     assert st.report["stages"]["learn"] == {"ran": True}
     assert st.report["stages"]["check"] == {
         "ran": False,
-        "reason": "lab.check is not available yet",
+        "reason": "no candidates (the learn stage did not run)",
     }
     assert st.report["stages"]["execute"]["ran"] is False
     assert [e[1:] for e in events] == [
@@ -175,7 +135,7 @@ def test_run_without_the_later_stages_reports_what_did_not_run(
     """The real world build and IK with every other stage absent: nothing is made up."""
 
     def missing(*_a: object, **_k: object) -> None:
-        raise pl.StageMissing("not landed (test)")
+        raise pl.StageMissing("skipped (test)")
 
     for name in ("_demonstrate", "_learn"):
         monkeypatch.setattr(pl, name, missing)
@@ -185,7 +145,7 @@ def test_run_without_the_later_stages_reports_what_did_not_run(
     assert r == rep.to_jsonable(out.report)
     assert r["passed"] is False and out.passed is False
     assert r["stages"]["world"] == {"ran": True}
-    assert r["stages"]["learn"] == {"ran": False, "reason": "not landed (test)"}
+    assert r["stages"]["learn"] == {"ran": False, "reason": "skipped (test)"}
     assert r["twist"]["turned_angle_deg"] is None
     assert r["approach"]["executed_end_error_pct"] is None
     assert r["approach"]["candidates"] == []
@@ -201,7 +161,7 @@ def test_run_without_the_later_stages_reports_what_did_not_run(
 
 def test_no_record_writes_no_recording(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     def missing(*_a: object, **_k: object) -> None:
-        raise pl.StageMissing("not landed (test)")
+        raise pl.StageMissing("skipped (test)")
 
     for name in ("_demonstrate", "_learn", "_build_world"):
         monkeypatch.setattr(pl, name, missing)
@@ -216,7 +176,7 @@ def test_a_failed_recording_keeps_the_report(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
     def missing(*_a: object, **_k: object) -> None:
-        raise pl.StageMissing("not landed (test)")
+        raise pl.StageMissing("skipped (test)")
 
     def broken(*_a: object, **_k: object) -> None:
         raise OSError("disk full")

@@ -1,14 +1,12 @@
 """Per-scenario regression tests: each scenario file, run end to end, meets its ``expect`` block.
 
 The figures are checked here again from the report, independently of ``lab.verdict`` (two paths,
-one answer). The runs happen once per session (see ``conftest.py``). A scenario test is skipped
-only while a stage's module does not exist in the package at all; once every stage has landed a
-missing figure is a failure.
+one answer). The runs happen once per session (see ``conftest.py``); a missing figure is a
+failure.
 """
 
 from __future__ import annotations
 
-import importlib.util
 import json
 
 import numpy as np
@@ -22,21 +20,7 @@ from lab.scenario import load_scenario
 
 SCENARIO_FILES = sorted(SCENARIO_DIR.glob("*.yaml"))
 
-STAGE_MODULES = (
-    "lab.demo.demonstrator",
-    "lab.learn",
-    "lab.check",
-    "lab.sim.world",
-    "lab.execute",
-    "lab.verdict",
-)
 IDS = [f.stem for f in SCENARIO_FILES]
-
-
-def _require_all_stages() -> None:
-    missing = [m for m in STAGE_MODULES if importlib.util.find_spec(m) is None]
-    if missing:
-        pytest.skip(f"stage module(s) not in the package yet: {', '.join(missing)}")
 
 
 @pytest.fixture(params=SCENARIO_FILES, ids=IDS)
@@ -57,20 +41,17 @@ def test_report_file_is_complete(case) -> None:
 
 
 def test_every_stage_ran(case) -> None:
-    _require_all_stages()
     _, r = case
     not_run = {k: v.get("reason") for k, v in r["stages"].items() if not v["ran"]}
     assert not not_run
 
 
 def test_verdict_matches_expectation(case) -> None:
-    _require_all_stages()
     sc, r = case
     assert r["passed"] is sc.expect.passed, r["failures"]
 
 
 def test_key_figures_meet_the_expect_block(case) -> None:
-    _require_all_stages()
     sc, r = case
     ex, a, tw = sc.expect, r["approach"], r["twist"]
     if not ex.passed:
@@ -94,7 +75,6 @@ def test_key_figures_meet_the_expect_block(case) -> None:
 
 
 def test_candidates_are_the_six_methods(case) -> None:
-    _require_all_stages()
     _, r = case
     assert [c["method"] for c in r["approach"]["candidates"]] == list(rep.METHODS)
 
