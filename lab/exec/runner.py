@@ -125,17 +125,7 @@ class Runner:
         self._arm_cmd = (ql, vl)
         if self.bench:
             self._log.append((self.world.steps, "arm", (ql, vl)))
-        pb.setJointMotorControlArray(
-            self.r.body,
-            self.r.arm,
-            pb.POSITION_CONTROL,
-            targetPositions=ql,
-            targetVelocities=vl,
-            forces=self.forces,
-            positionGains=self.kp,
-            velocityGains=self.kd,
-            physicsClientId=self.c,
-        )
+        self.command_arm_raw(ql, vl)
 
     def command_arm_raw(self, q: list, v: list) -> None:
         """The arm command without bookkeeping (bench loops); ``q``, ``v`` lists of 7."""
