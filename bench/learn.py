@@ -13,7 +13,6 @@ import importlib
 import json
 import sys
 import time
-import types
 from pathlib import Path
 
 import numpy as np
@@ -82,26 +81,7 @@ def approach_demo() -> tuple[np.ndarray, np.ndarray]:
 
 
 def mp_modules():
-    """movement_primitives' DMP and coupling modules without pytransform3d (see tests)."""
-    import movement_primitives
-    from scipy.spatial.transform import Rotation
-
-    base = Path(movement_primitives.__file__).parent / "dmp"
-    if "movement_primitives.dmp" not in sys.modules:
-        pkg = types.ModuleType("movement_primitives.dmp")
-        pkg.__path__ = [str(base)]
-        sys.modules["movement_primitives.dmp"] = pkg
-    try:
-        importlib.import_module("pytransform3d.rotations")
-    except ImportError:
-        pr = types.ModuleType("pytransform3d.rotations")
-        pr.norm_vector = lambda v: v / np.linalg.norm(v) if np.linalg.norm(v) > 0 else v
-        pr.matrix_from_compact_axis_angle = lambda a: Rotation.from_rotvec(a).as_matrix()
-        pkg3 = types.ModuleType("pytransform3d")
-        pkg3.__path__ = []
-        sys.modules.update({"pytransform3d": pkg3, "pytransform3d.rotations": pr})
-        for sub in ("batch_rotations", "transformations"):
-            sys.modules[f"pytransform3d.{sub}"] = types.ModuleType(sub)
+    """movement_primitives' DMP and coupling-term modules (the references)."""
     return (
         importlib.import_module("movement_primitives.dmp._dmp"),
         importlib.import_module("movement_primitives.dmp._coupling_terms"),

@@ -1,28 +1,13 @@
 """Shared fixtures for the learner tests: reference-library loaders and demonstrations."""
 
-import importlib
-import sys
-import types
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 
 @pytest.fixture(scope="session")
 def mp_dmp():
-    """movement_primitives' DMP module without its package __init__.
-
-    ``movement_primitives.dmp/__init__`` imports the Cartesian DMPs, which need pytransform3d
-    (not installed here); the plain DMP module itself needs only numpy, so load it directly.
-    """
-    mp = pytest.importorskip("movement_primitives")
-    name = "movement_primitives.dmp"
-    if name not in sys.modules or not hasattr(sys.modules[name], "__path__"):
-        pkg = types.ModuleType(name)
-        pkg.__path__ = [str(Path(mp.__file__).parent / "dmp")]
-        sys.modules[name] = pkg
-    return importlib.import_module("movement_primitives.dmp._dmp")
+    """movement_primitives' DMP module (the reference of the DMP tests)."""
+    return pytest.importorskip("movement_primitives.dmp._dmp")
 
 
 def min_jerk(t: np.ndarray, y0: np.ndarray, g: np.ndarray) -> np.ndarray:

@@ -120,32 +120,10 @@ def test_local_and_global_kernels_agree(shape, cls):
         assert a_g[3] == pytest.approx(sq.C(y[: sq.dim]), rel=1e-12, abs=1e-12)
 
 
-def test_steering_matches_movement_primitives_3d(mp_dmp, monkeypatch):
+def test_steering_matches_movement_primitives_3d():
     """Same formula as movement_primitives' obstacle_avoidance_acceleration_3d, which has no
-    cut-off at pi/2, so compare only states with the angle below pi/2.
-
-    That module imports pytransform3d (not installed here) for two helpers; if it is missing
-    they are supplied from SciPy (``norm_vector``, ``matrix_from_compact_axis_angle``), so
-    the formula under test is still movement_primitives' own code.
-    """
-    import importlib
-    import sys
-    import types
-
-    try:
-        importlib.import_module("pytransform3d.rotations")
-    except ImportError:
-        pr = types.ModuleType("pytransform3d.rotations")
-        pr.norm_vector = lambda v: v / np.linalg.norm(v) if np.linalg.norm(v) > 0 else v
-        pr.matrix_from_compact_axis_angle = lambda a: Rotation.from_rotvec(a).as_matrix()
-        pkg = types.ModuleType("pytransform3d")
-        pkg.__path__ = []
-        monkeypatch.setitem(sys.modules, "pytransform3d", pkg)
-        monkeypatch.setitem(sys.modules, "pytransform3d.rotations", pr)
-        for sub in ("batch_rotations", "transformations"):  # imported, unused by the 3-D term
-            monkeypatch.setitem(sys.modules, f"pytransform3d.{sub}", types.ModuleType(sub))
-        monkeypatch.delitem(sys.modules, "movement_primitives.dmp._coupling_terms", raising=False)
-    ct = importlib.import_module("movement_primitives.dmp._coupling_terms")
+    cut-off at pi/2, so compare only states with the angle below pi/2."""
+    ct = pytest.importorskip("movement_primitives.dmp._coupling_terms")
     obstacle_avoidance_acceleration_3d = ct.obstacle_avoidance_acceleration_3d
 
     o = np.array([0.3, -0.2, 0.5])
