@@ -90,12 +90,17 @@ class Thread:
             over = max(self._angle - hi, lo - self._angle, 0.0)
             self._peak_overshoot = max(self._peak_overshoot, over)
 
-    def update(self) -> None:
+    def update(self, resync: bool = True) -> None:
         """Re-aim the prismatic motor at ``lead * theta`` and apply the end stop.
+
+        ``resync=False`` skips re-reading the turn joint when nothing has stepped since the
+        last :meth:`sync` (``World.step`` syncs after every step, so its next update need not
+        read the joint again: one read per step on the hot path instead of two).
 
         Call once before every ``stepSimulation`` (``World.step`` does, then ``sync``).
         """
-        self.sync()
+        if resync:
+            self.sync()
         pb.setJointMotorControl2(
             self.body,
             self.advance_joint,

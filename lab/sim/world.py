@@ -87,7 +87,8 @@ class World:
     def step(self, n: int = 1) -> None:
         """``n`` physics steps of ``dt``, each preceded by the thread coupling update."""
         for _ in range(n):
-            self.thread.update()
+            # The thread was synced after the previous step (or at construction).
+            self.thread.update(resync=False)
             pb.stepSimulation(physicsClientId=self.client)
             self.thread.sync()
             self.steps += 1
