@@ -33,7 +33,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from lab import report as rep
-from lab.check import Body, Primitive, check_candidates, select
+from lab.check import check_candidates, select
 from lab.demo.demonstrator import demonstrate
 from lab.execute import ExecutionPlan, execute
 from lab.learn import (
@@ -386,23 +386,6 @@ def _build_world(st: _State, client: int) -> Any:
     return world
 
 
-def _static_bodies(geometry: list[Any]) -> list[Any]:
-    """The world's non-obstacle shapes (fixture, pedestal, the object at rest) for the checker.
-
-    The obstacles come from the scenario inside ``build_scene``; a convex shape keeps its mesh.
-    """
-    out = []
-    for g in geometry:
-        if g.name.startswith("obstacle:"):
-            continue
-        if g.shape == "convex":
-            prim = Primitive("convex", tuple(g.size), vertices=g.vertices, faces=g.faces)
-            out.append(Body(name=g.name, primitive=prim, T_parent_body=np.asarray(g.T_base)))
-        else:
-            out.append(g)
-    return out
-
-
 def _check(st: _State, ik: Any) -> None:
     if st.learned is None:
         raise StageMissing("no candidates (the learn stage did not run)")
@@ -412,7 +395,7 @@ def _check(st: _State, ik: Any) -> None:
         L.candidates,
         L.orientation_xyzw,
         ik,
-        static_bodies=_static_bodies(st.world_geometry),
+        static_bodies=st.world_geometry,  # the checker skips the world's obstacle copies
         q_start=st.q_start,
     )
     sel = select(checks)
