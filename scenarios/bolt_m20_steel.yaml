@@ -1,7 +1,7 @@
-# M20x2.5 steel hex bolt, 300 deg (Table 1 target 4).
+# M20x2.5 steel hex bolt, 300 deg (at Table 1 row 4's actual end point, y > 0).
 # Every key is documented here; docs in README "Scenario files". Units: SI unless the key says.
 name: bolt_m20_steel               # [a-z0-9_]+, names the report and the recording
-description: M20x2.5 steel hex bolt, 300 deg (Table 1 target 4)
+description: M20x2.5 steel hex bolt, 300 deg (at Table 1 row 4's actual end point, y > 0)
 seed: 21                           # seeds the run's only random generator
 
 object:

@@ -1,7 +1,7 @@
-# M24x3 steel hex bolt, 300 deg (Table 1 target 4, mirrored).
+# M24x3 steel hex bolt, 300 deg (Table 1 target 4).
 # Every key is documented here; docs in README "Scenario files". Units: SI unless the key says.
 name: bolt_m24_steel               # [a-z0-9_]+, names the report and the recording
-description: M24x3 steel hex bolt, 300 deg (Table 1 target 4, mirrored)
+description: M24x3 steel hex bolt, 300 deg (Table 1 target 4)
 seed: 25                           # seeds the run's only random generator
 
 object:
