@@ -1,22 +1,22 @@
-"""Wires the stages of one run (DESIGN.md section 2) and times each; the only place they meet.
+"""Wires the stages of one run and times each; the only place they meet.
 
-scenario -> demonstrate (or load ``--demos``) -> learn (DMP + candidates, twist GMR + transfer)
--> world -> check + select (IK, limits, FCL against the world's shapes) -> execute -> verdict
--> report (+ recording).
+scenario -> demonstrate (or load ``--demos``) -> learn (skill, then the plan for this world)
+-> world -> check + select -> execute -> verdict -> report (+ recording).
 
 Why it is written this way:
 
-- One ``numpy.random.Generator`` per run, ``default_rng(scenario.seed)``; the children for the
-  stages are spawned up front in a fixed order (demonstrate, learn, check, execute; the last two
-  draw nothing today and are reserved), so loading demonstrations from files or skipping a
-  stage never shifts another stage's random stream.
-- The pipeline owns the PyBullet client of the run (connect/disconnect only; everything else
-  that touches pybullet lives in ``lab/sim/`` and ``lab/execute.py``).
-- A stage that cannot run (no feasible candidate to execute, an earlier stage that did not
-  run) is skipped and the report says so under ``stages``; its figures stay ``null``. Nothing is
-  faked: a run that could not be judged is not a pass (``passed`` false, the reason under
-  ``failures``).
-- The recorder is an observer: it gets a copy of what the stages produced, after the fact.
+- Every random draw comes from the run's generators (:mod:`lab.rng`), spawned up front in a
+  fixed order, so loading demonstrations or reusing a prepared skill shifts no other stream.
+- What does not depend on the world (demonstrations, the fitted DMPs, the GMR twist) is a
+  :class:`~lab.stage_results.PreparedSkill`: :func:`prepare_skill` makes one, and
+  :func:`run_scenario` reuses it when given one (``demonstrations.reused`` in the report).
+- No run ends without a verdict. A stage whose input is missing is "did not run"; a stage that
+  fails says so in plain words; an unexpected exception is a bug, named in one line with its
+  traceback in ``<name>.log`` beside the report. Either way the run is not a pass, and the
+  report and the recording up to that point are written. Only interrupts (Ctrl-C, SIGTERM)
+  leave a run without a report.
+- Filling the report is :mod:`lab.report`'s job, building the recording :mod:`lab.record`'s;
+  the recorder is an observer that reads the stages' results after the fact.
 """
 
 from __future__ import annotations
@@ -34,660 +34,417 @@ from scipy.spatial.transform import Rotation
 
 from lab import report as rep
 from lab.check import check_candidates, select
-from lab.demo.demonstrator import demonstrate
+from lab.demo.data import DemoSet
+from lab.demo.demonstrator import DemonstrationError, demonstrate
 from lab.execute import ExecutionPlan, execute
 from lab.learn import (
     DMP,
     QuaternionDMP,
-    Superquadric,
     learn_twist,
     plan_candidates,
     poses_to_matrices,
-    remove_spikes,
     transfer_rigid,
 )
+from lab.learn.demos import approach_demo, superquadrics
+from lab.rng import run_rngs
 from lab.scenario import Scenario
-from lab.sim.world import build_world
-from lab.verdict import judge
+from lab.sim.client import PhysicsError, physics_client
+from lab.sim.ik import IKSolver
+from lab.sim.world import World, build_world
+from lab.stage_results import (
+    Checked,
+    Plan,
+    PlanningObstacle,
+    PoseReach,
+    PreparedSkill,
+    Reachability,
+    RunResults,
+    skill_key,
+)
+from lab.verdict import judge, judge_plan
 
 #: ``on_stage(scenario_name, stage, event)`` with event "start" | "done" | "skip" | "fail".
 StageCallback = Callable[[str, str, str], None]
 
-#: Order in which the run's child generators are spawned (fixed; see the module docstring).
-RNG_ORDER = ("demonstrate", "learn", "check", "execute")
+__all__ = [
+    "OutputError",
+    "PreparedSkill",
+    "RunOutcome",
+    "StageCallback",
+    "StageFailed",
+    "StageMissing",
+    "prepare_skill",
+    "run_scenario",
+]
 
 
 class StageMissing(Exception):
     """A stage cannot run (its input is missing): reported as "did not run" with the reason."""
 
 
-def demo_rng(scenario: Scenario) -> np.random.Generator:
-    """The demonstrator's child generator of a run (``lab demos`` then ``--demos`` reproduces
-    the scripted run's demonstrations exactly)."""
-    return np.random.default_rng(scenario.seed).spawn(len(RNG_ORDER))[0]
+class StageFailed(Exception):
+    """A stage could not do its job, for a reason in plain words (not a bug)."""
+
+    def __init__(self, stage: str, reason: str) -> None:
+        super().__init__(f"{stage}: {reason}")
+        self.stage = stage
+        self.reason = reason
+
+
+class OutputError(OSError):
+    """The report or its log could not be written (e.g. a full disk): one line, exit 1."""
 
 
 @dataclass
 class RunOutcome:
-    """What one scenario run produced (the report dict is exactly what was written)."""
+    """What one scenario run produced (the report dict is exactly what was written).
+
+    ``bugs`` holds one line per unexpected exception inside a stage (their tracebacks are in
+    ``log_path`` when the run wrote files, else in ``tracebacks``).
+    """
 
     scenario: str
     report: dict[str, Any]
     json_path: Path | None
     rrd_path: Path | None
+    log_path: Path | None = None
+    bugs: list[str] = field(default_factory=list)
+    tracebacks: list[str] = field(default_factory=list)
 
     @property
     def passed(self) -> bool:
         return bool(self.report["passed"])
 
 
-@dataclass
-class _State:
-    """Everything the stages produced so far (the recorder reads it at the end)."""
-
-    scenario: Scenario
-    rngs: dict[str, np.random.Generator]
-    report: dict[str, Any]
-    timings: dict[str, float] = field(default_factory=dict)
-    failures: list[str] = field(default_factory=list)
-    q_start: np.ndarray | None = None
-    demos: Any = None
-    learned: Any = None
-    checks: Any = None
-    selection: Any = None
-    world_geometry: list[Any] = field(default_factory=list)
-    object_links: list[Any] = field(default_factory=list)
-    execution: Any = None
-    verdict: Any = None
+def _plain_reason(exc: Exception) -> str | None:
+    """The reason in plain words for a failure that is not a bug, else None."""
+    if isinstance(exc, StageFailed):
+        return exc.reason
+    if isinstance(exc, DemonstrationError):
+        return f"the demonstration cannot be made: {exc}"
+    if isinstance(exc, PhysicsError):
+        return f"the physics simulation failed: {exc}"
+    return None
 
 
 class _Stages:
-    """Runs named stages with timing, progress events and "did not run" bookkeeping."""
+    """Runs named stages with timing, progress events and "did not run" / "failed" bookkeeping."""
 
-    def __init__(self, st: _State, on_stage: StageCallback | None) -> None:
-        self.st = st
-        self.on_stage = on_stage
+    def __init__(self, name: str, report: dict[str, Any], on_stage: StageCallback | None) -> None:
+        self.name, self.report, self.on_stage = name, report, on_stage
+        self.timings: dict[str, Any] = {}
+        self.failures: list[str] = []
+        self.bugs: list[str] = []
+        self.tracebacks: list[str] = []
 
     def _emit(self, stage: str, event: str) -> None:
         if self.on_stage is not None:
-            self.on_stage(self.st.scenario.name, stage, event)
+            self.on_stage(self.name, stage, event)
 
     @contextlib.contextmanager
-    def run(self, stage: str, timing: str | None = None) -> Iterator[dict[str, Any]]:
-        """Run a stage; a :class:`StageMissing` inside marks it "did not run" and is swallowed."""
+    def run(self, stage: str, timing: str | None = None) -> Iterator[None]:
+        """Run a stage. Its exceptions are recorded, never raised: only interrupts pass."""
         info: dict[str, Any] = {"ran": False}
         self._emit(stage, "start")
         t0 = time.perf_counter()
         try:
-            yield info
+            yield
             info["ran"] = True
-            info.pop("reason", None)
             self._emit(stage, "done")
         except StageMissing as exc:
             info["reason"] = str(exc)
             self._emit(stage, "skip")
-        except BaseException:
+        except Exception as exc:
+            self._failed(stage, exc, info)
             self._emit(stage, "fail")
-            raise
         finally:
             key = timing or stage
-            self.st.timings[key] = self.st.timings.get(key, 0.0) + time.perf_counter() - t0
-            self.st.report["stages"][stage] = info
+            self.timings[key] = self.timings.get(key, 0.0) + time.perf_counter() - t0
+            self.report["stages"][stage] = info
+
+    def _failed(self, stage: str, exc: Exception, info: dict[str, Any]) -> None:
+        reason = _plain_reason(exc)
+        if reason is None:
+            reason = f"internal error (a bug): {type(exc).__name__}: {exc}"
+            info["log"] = f"{self.name}.log"
+            self.bugs.append(f"{self.name}: {stage}: {reason}")
+            self.tracebacks.append(f"stage {stage}:\n{traceback.format_exc()}")
+        info.update(failed=True, reason=reason)
+        self.failures.append(f"stage {stage} failed: {reason}")
 
 
-# -- stages -------------------------------------------------------------------------------------
+# -- the skill: demonstrate and learn, independent of the world ----------------------------------
 
 
-def _reachability(st: _State, ik: Any) -> None:
-    """IK of the start, pre-grasp and grasp poses (figures the later stages build on)."""
-    sc = st.scenario
-    tol = sc.checks.ik_tolerance_m
-    out: dict[str, Any] = {}
-    seed = None
-    for name, T in (
-        ("start", sc.T_base_start()),
-        ("pregrasp", sc.T_base_pregrasp()),
-        ("grasp", sc.T_base_grasp()),
-    ):
-        res = ik.solve(T[:3, 3], Rotation.from_matrix(T[:3, :3]).as_quat(), seed=seed, tol_m=tol)
-        seed = res.q
-        ok = res.ok(tol)
-        out[name] = {
-            "reachable": ok,
-            "position_error_m": res.position_error_m,
-            "orientation_error_rad": res.orientation_error_rad,
-            "within_limits": res.within_limits,
-            "q_rad": res.q,
-        }
-        if name == "start":
-            st.q_start = res.q
-        if not ok:
-            st.failures.append(
-                f"IK: {name} pose not reachable (residual {res.position_error_m * 1e3:.3f} mm, "
-                f"{np.degrees(res.orientation_error_rad):.3f} deg, "
-                f"within limits {res.within_limits})"
-            )
-    st.report["reachability"] = out
+def _demonstrations(
+    scenario: Scenario, rng: np.random.Generator, demos: DemoSet | None, source: str | None
+) -> tuple[DemoSet, str]:
+    if demos is not None:
+        return demos, source or "given"
+    return demonstrate(scenario, rng), "scripted demonstrator"
 
 
-def _demonstrate(st: _State, demos: Any, demos_source: str | None) -> None:
-    if demos is None:
-        demos = demonstrate(st.scenario, st.rngs["demonstrate"])
-        demos_source = "scripted demonstrator"
-    st.demos = demos
-    d = st.report["demonstrations"]
-    d["source"] = demos_source
-    d["approach"] = {"count": len(demos.approach), "lengths": [len(x.t) for x in demos.approach]}
-    d["twist"].update(count=len(demos.twist), lengths=[len(x.t) for x in demos.twist])
-
-
-@dataclass
-class Learned:
-    """What the learner produced for this scenario (plain arrays plus the fitted primitives).
-
-    candidates : method -> ``lab.learn.Candidate`` (base frame, generalised to the real
-    pre-grasp). orientation_t / orientation_xyzw : the orientation DMP's rollout, (n,) s and
-    (n, 4), from the start orientation to the pre-grasp one (shared by every candidate: the
-    fields act on position only). twist : ``lab.learn.TwistSkill`` in the taught frame.
-    T_twist : (L, 4, 4) the GMR twist transferred to the real grasp pose (paper Eq. 12).
-    """
-
-    dmp: Any
-    qdmp: Any
-    candidates: dict[str, Any]
-    orientation_t: np.ndarray
-    orientation_xyzw: np.ndarray
-    twist: Any
-    T_twist: np.ndarray
-    twist_channel: int
-    approach_outliers: int
-
-
-def _clean_pose6(X: np.ndarray) -> tuple[np.ndarray, int]:
-    """Remove sensor glitches from a (n, 6) pose sequence (they would wreck a DMP fit)."""
-    res = remove_spikes(X)
-    return res.X, int(res.n_replaced)
-
-
-def _approach_demo(demos: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
-    """One approach demonstration to fit: t (n,), positions (n, 3), quats (n, 4), outliers.
-
-    Several demonstrations are averaged on a common normalised time grid (their mean duration,
-    the median length), after spike removal each.
-    """
-    cleaned, outliers = [], 0
-    for d in demos:
-        X, n = _clean_pose6(d.pose6())
-        cleaned.append((np.asarray(d.t, dtype=float), X))
-        outliers += n
-    if len(cleaned) == 1:
-        t, X = cleaned[0]
-    else:
-        n = int(np.median([len(t) for t, _ in cleaned]))
-        u = np.linspace(0.0, 1.0, n)
-        X = np.mean(
-            [
-                np.column_stack([np.interp(u, (ti - ti[0]) / (ti[-1] - ti[0]), c) for c in Xi.T])
-                for ti, Xi in cleaned
-            ],
-            axis=0,
-        )
-        t = u * float(np.mean([ti[-1] - ti[0] for ti, _ in cleaned]))
-    Q = Rotation.from_euler("xyz", X[:, 3:6]).as_quat()
-    return t - t[0], X[:, :3], Q, outliers
-
-
-def superquadrics(scenario: Scenario, grow_m: float = 0.0) -> list[Any]:
-    """The scenario's obstacles as ``lab.learn.Superquadric`` (rotated, base frame).
-
-    ``grow_m`` adds to every semi-axis. The potential fields steer the TCP, a point, while the
-    open gripper sweeps around it; the planner therefore sees each obstacle grown by
-    ``learner.obstacle_inflation_m`` (the tool envelope). The checker and the executor measure
-    clearance on the real shapes.
-    """
-    return [
-        Superquadric(
-            center=np.asarray(o.position_m, dtype=float),
-            semi_axes=np.asarray(o.semi_axes_m, dtype=float) + grow_m,
-            exponents=np.asarray(o.exponents),
-            rotation=Rotation.from_euler("xyz", o.rpy_deg, degrees=True).as_matrix(),
-        )
-        for o in scenario.obstacles
-    ]
-
-
-def _learn(st: _State) -> None:
-    if st.demos is None:
-        raise StageMissing("no demonstrations (the demonstrate stage did not run)")
-    sc = st.scenario
-    cfg = sc.learner
-    # Approach: DMP on positions, quaternion DMP on orientation, generalised to the real goal.
-    t, Y, Q, outliers = _approach_demo(st.demos.approach)
+def _learn_skill(
+    scenario: Scenario, demos: DemoSet, source: str, rng: np.random.Generator
+) -> PreparedSkill:
+    """Fit the approach DMPs and learn the twist (spikes -> DTW -> GMM(BIC) -> GMR)."""
+    cfg = scenario.learner
+    t, Y, Q, outliers = approach_demo(demos.approach)
     dmp = DMP(n_basis=cfg.dmp.n_basis, K=cfg.dmp.K, alpha_x=cfg.dmp.alpha_x, form=cfg.dmp.form)
     dmp.fit(t, Y)
     qdmp = QuaternionDMP(n_basis=cfg.dmp.n_basis, K=cfg.dmp.K, alpha_x=cfg.dmp.alpha_x)
     qdmp.fit(t, Q)
-    T_start, T_pre = sc.T_base_start(), sc.T_base_pregrasp()
-    grow = cfg.obstacle_inflation_m
-    obstacles = superquadrics(sc, grow_m=grow)
-    st.report["approach"]["planning_obstacles"] = [
-        {
-            "name": o.name,
-            "center_m": sq.center,
-            "semi_axes_m": sq.semi_axes,
-            "exponents": sq.exponents,
-            "grown_by_m": grow,
-        }
-        for o, sq in zip(sc.obstacles, obstacles, strict=True)
-    ]
-    candidates = plan_candidates(
-        dmp,
-        T_start[:3, 3],
-        T_pre[:3, 3],
-        obstacles,
-        cfg.potentials.as_dicts(),
-        cfg.dmp.dt,
-    )
-    t_end = float(next(iter(candidates.values())).t[-1])
-    qt, QQ = qdmp.rollout(
-        q0=Rotation.from_matrix(T_start[:3, :3]).as_quat(),
-        goal=Rotation.from_matrix(T_pre[:3, :3]).as_quat(),
-        tau=dmp.tau_,
-        dt=cfg.dmp.dt,
-        t_end=t_end,
-    )
-    # Twist: spikes -> DTW -> GMM(BIC) -> GMR, then the rigid transfer to the real grasp.
-    demos6 = [d.pose6() for d in st.demos.twist]
-    skill = learn_twist(
-        demos6,
-        dt=sc.demonstrator.sample_period_s,
+    twist = learn_twist(
+        [d.pose6() for d in demos.twist],
+        dt=scenario.demonstrator.sample_period_s,
         length=cfg.twist.length,
         k_max=cfg.twist.k_max,
-        rng=st.rngs["learn"],
+        rng=rng,
         dtw_window=cfg.twist.dtw_window,
     )
-    T_taught = poses_to_matrices(
-        skill.mean[:, :3], Rotation.from_euler("xyz", skill.mean[:, 3:6]).as_quat()
-    )
-    T_twist = transfer_rigid(sc.T_base_grasp(), T_taught[0], T_taught)
-    turn = np.abs(skill.mean[-1, 3:6] - skill.mean[0, 3:6])
-    st.learned = Learned(
+    turn = np.abs(twist.mean[-1, 3:6] - twist.mean[0, 3:6])
+    return PreparedSkill(
+        key=skill_key(scenario),
+        demos=demos,
+        demos_source=source,
         dmp=dmp,
         qdmp=qdmp,
-        candidates=dict(candidates),
-        orientation_t=np.asarray(qt),
-        orientation_xyzw=np.asarray(QQ),
-        twist=skill,
-        T_twist=T_twist,
+        twist=twist,
         twist_channel=3 + int(np.argmax(turn)),
         approach_outliers=outliers,
     )
-    _report_learned(st)
 
 
-CHANNELS = ("x", "y", "z", "alpha", "beta", "gamma")
+def prepare_skill(
+    scenario: Scenario, *, demos: DemoSet | None = None, demos_source: str | None = None
+) -> PreparedSkill:
+    """Demonstrate (or take ``demos``) and learn: all of a run that does not depend on the world.
 
-
-def _report_learned(st: _State) -> None:
-    L: Learned = st.learned
-    r = st.report
-    r["demonstrations"]["approach"]["outliers_removed"] = L.approach_outliers
-    r["demonstrations"]["twist"]["outliers_removed"] = L.twist.outliers_removed
-    r["approach"]["candidates"] = [
-        {
-            "method": c.method,
-            "error_m": c.error_m,
-            "max_error_m": c.max_error_m,
-            "end_error_pct": c.end_error_pct,
-            "min_clearance_m": None,
-            "within_limits": None,
-            "collision_free": None,
-            "feasible": None,
-            "selected": False,
-            "reasons": [],
-            "planned_min_C": c.min_C,
-            "planned_collides": c.collided,
-            "duration_s": float(c.t[-1]),
-        }
-        for c in L.candidates.values()
-    ]
-    ch = L.twist_channel
-    tw = r["twist"]
-    tw["gmm_components"] = L.twist.n_components
-    tw["bic"] = {str(k): v for k, v in sorted(L.twist.bic.items())}
-    tw["smoothness_channel"] = CHANNELS[ch]
-    for measure in ("peak_to_peak", "variance"):
-        src = L.twist.stats[measure]
-        tw[measure] = {k: float(np.asarray(src[k])[ch]) for k in ("raw", "mean", "gmr")}
-        tw[f"{measure}_by_channel"] = {
-            k: dict(zip(CHANNELS, np.asarray(src[k], dtype=float).tolist(), strict=True))
-            for k in ("raw", "mean", "gmr")
-        }
-    tw["learned_turn_deg"] = float(np.degrees(L.twist.mean[-1, ch] - L.twist.mean[0, ch]))
-    tw["gmr_length"] = len(L.twist.t)
-
-
-@contextlib.contextmanager
-def _physics(gui: bool) -> Iterator[int]:
-    """A PyBullet client owned by this run (DIRECT, or the GUI for a user at a desktop)."""
-    import pybullet as pb  # the world needs a client the pipeline owns; closed on the way out
-
-    client = pb.connect(pb.GUI if gui else pb.DIRECT)
+    The result can be passed to :func:`run_scenario` for any scenario with the same
+    :func:`~lab.stage_results.skill_key` (it may differ in obstacles, frictions, materials, grip
+    and the potential fields). Raises :class:`StageFailed` (``.stage``, ``.reason``) when the
+    demonstrations cannot be made; any other exception is a bug.
+    """
+    rngs = run_rngs(scenario)
     try:
-        yield client
-    finally:
-        if pb.isConnected(client):
-            pb.disconnect(client)
+        demo_set, source = _demonstrations(scenario, rngs["demonstrate"], demos, demos_source)
+    except DemonstrationError as exc:
+        raise StageFailed("demonstrate", str(_plain_reason(exc))) from exc
+    return _learn_skill(scenario, demo_set, source, rngs["learn"])
 
 
-def _build_world(st: _State, client: int) -> Any:
-    world = build_world(st.scenario, client)
-    st.world_geometry = list(world.geometry)
-    return world
+# -- the world-dependent stages -------------------------------------------------------------------
 
 
-def _check(st: _State, ik: Any) -> None:
-    if st.learned is None:
-        raise StageMissing("no candidates (the learn stage did not run)")
-    L: Learned = st.learned
-    checks = check_candidates(
-        st.scenario,
-        L.candidates,
-        L.orientation_xyzw,
-        ik,
-        static_bodies=st.world_geometry,  # the checker skips the world's obstacle copies
-        q_start=st.q_start,
+def _plan(scenario: Scenario, skill: PreparedSkill) -> Plan:
+    """Generalise the skill to this world: candidates around the obstacles, the real grasp."""
+    cfg = scenario.learner
+    T_start, T_pre = scenario.T_base_start(), scenario.T_base_pregrasp()
+    grow = cfg.obstacle_inflation_m
+    shapes = superquadrics(scenario, grow_m=grow)
+    candidates = plan_candidates(
+        skill.dmp, T_start[:3, 3], T_pre[:3, 3], shapes, cfg.potentials.as_dicts(), cfg.dmp.dt
     )
-    sel = select(checks)
-    st.checks, st.selection = checks, sel
-    a = st.report["approach"]
-    for c in a["candidates"]:
-        ck = checks[c["method"]]
-        c.update(ck.summary())
-        c["selected"] = c["method"] == sel.method
-    a["selected"] = sel.method
-    a["tie"] = list(sel.ties) or None
-    a["selection_reasons"] = list(sel.reasons)
-    if sel.method is None:
-        st.failures.append("no feasible approach candidate: " + "; ".join(sel.reasons[1:]))
-    else:
-        a["planned_end_error_pct"] = checks[sel.method].end_error_pct
+    qt, QQ = skill.qdmp.rollout(
+        q0=Rotation.from_matrix(T_start[:3, :3]).as_quat(),
+        goal=Rotation.from_matrix(T_pre[:3, :3]).as_quat(),
+        tau=skill.dmp.tau_,
+        dt=cfg.dmp.dt,
+        t_end=float(next(iter(candidates.values())).t[-1]),
+    )
+    mean = skill.twist.mean
+    T_taught = poses_to_matrices(mean[:, :3], Rotation.from_euler("xyz", mean[:, 3:6]).as_quat())
+    obstacles = tuple(
+        PlanningObstacle(o.name, sq.center, sq.semi_axes, sq.exponents, grow)
+        for o, sq in zip(scenario.obstacles, shapes, strict=True)
+    )
+    return Plan(
+        obstacles=obstacles,
+        candidates=dict(candidates),
+        orientation_t=np.asarray(qt),
+        orientation_xyzw=np.asarray(QQ),
+        T_twist=transfer_rigid(scenario.T_base_grasp(), T_taught[0], T_taught),
+    )
 
 
-def _execute(st: _State, world: Any, ik: Any) -> None:
-    if st.selection is None:
+def _reachability(scenario: Scenario, ik: IKSolver) -> Reachability:
+    """IK of the start, pre-grasp and grasp poses (figures the later stages build on)."""
+    tol = scenario.checks.ik_tolerance_m
+    poses: dict[str, PoseReach] = {}
+    failures: list[str] = []
+    seed = None
+    for name, T in (
+        ("start", scenario.T_base_start()),
+        ("pregrasp", scenario.T_base_pregrasp()),
+        ("grasp", scenario.T_base_grasp()),
+    ):
+        res = ik.solve(T[:3, 3], Rotation.from_matrix(T[:3, :3]).as_quat(), seed=seed, tol_m=tol)
+        seed = res.q
+        ok = bool(res.ok(tol))
+        poses[name] = PoseReach(
+            ok, res.position_error_m, res.orientation_error_rad, res.within_limits, res.q
+        )
+        if not ok:
+            failures.append(
+                f"IK: {name} pose not reachable (residual {res.position_error_m * 1e3:.3f} mm, "
+                f"{np.degrees(res.orientation_error_rad):.3f} deg, "
+                f"within limits {res.within_limits})"
+            )
+    return Reachability(poses, tuple(failures))
+
+
+def _check(results: RunResults, ik: IKSolver) -> Checked:
+    """Check every candidate against the robot's limits and the world's shapes; select one."""
+    if results.plan is None:
+        raise StageMissing("no candidates (the learn stage did not run)")
+    assert results.reach is not None  # the check stage computes it first
+    checks = check_candidates(
+        results.scenario,
+        results.plan.candidates,
+        results.plan.orientation_xyzw,
+        ik,
+        static_bodies=results.world_geometry,  # the checker skips the world's obstacle copies
+        q_start=results.reach.q_start,
+    )
+    return Checked(checks, select(checks))
+
+
+def _execute(results: RunResults, world: World | None, ik: IKSolver) -> Any:
+    """Execute the selected candidate and the transferred twist in physics."""
+    if world is None:
+        raise StageMissing("no world (the world stage did not run)")
+    if results.checked is None:
         raise StageMissing("no checked plan (the check stage did not run)")
-    if st.selection.method is None:
+    method = results.checked.selection.method
+    if method is None:
         raise StageMissing("not executed: no feasible approach candidate")
-    ck = st.checks[st.selection.method]
-    L: Learned = st.learned
+    assert results.plan is not None and results.skill is not None  # checked implies both
+    ck = results.checked.checks[method]
     plan = ExecutionPlan(
         approach_t=np.asarray(ck.t),
         approach_q=np.asarray(ck.q),
-        twist_t=np.asarray(L.twist.t),
-        twist_T=L.T_twist,
-        approach_goal=st.scenario.T_base_pregrasp()[:3, 3],
+        twist_t=np.asarray(results.skill.twist.t),
+        twist_T=results.plan.T_twist,
+        approach_goal=results.scenario.T_base_pregrasp()[:3, 3],
     )
-    st.execution = execute(st.scenario, world, plan, ik=ik)
-    f, tr = st.execution.figures, st.execution.trace
-    a, tw = st.report["approach"], st.report["twist"]
-    a["executed_end_error_pct"] = f.executed_end_error_pct
-    a["executed_min_clearance_m"] = f.executed_min_clearance_m
-    tw.update(
-        turned_angle_deg=f.turned_angle_deg,
-        slip_deg=f.slip_deg,
-        axial_advance_mm=f.axial_advance_mm,
-        expected_advance_mm=f.expected_advance_mm,
-        regrasps=f.regrasps,
-        peak_joint_torque_nm=list(f.peak_joint_torque_nm),
-    )
-    ex = f.as_dict()
-    ex["trace_samples"] = len(tr.sim_time)
-    ex["sim_time_s"] = float(tr.sim_time[-1]) if len(tr.sim_time) else 0.0
-    ex["steps"] = dict(st.execution.steps)
-    ex["solver_iterations"] = dict(st.execution.solver_iterations)
-    st.report["execution"] = ex
-    st.timings["execute_phases"] = dict(st.execution.wall_s)
+    return execute(results.scenario, world, plan, ik=ik)
 
 
-def _verdict(st: _State) -> None:
-    if st.selection is not None and st.selection.method is None:
-        return  # judged already: an infeasible plan is a failed verdict (DESIGN.md section 3)
-    if st.execution is None:
+def _verdict(results: RunResults) -> list[str]:
+    """The failures of the verdict: the executed figures and the plan expectations."""
+    if results.checked is None:
+        raise StageMissing("lab.verdict: nothing was planned to judge")
+    plan_fails = judge_plan(results.scenario, results.checked.checks, results.checked.selection)
+    if results.checked.selection.method is None:
+        return plan_fails  # an infeasible plan is a failed verdict already (no feasible candidate)
+    if results.execution is None:
         raise StageMissing("lab.verdict: nothing was executed to judge")
-    v = judge(st.scenario, st.execution.figures)
-    st.failures.extend(v.failures)
-    st.verdict = v
+    results.verdict = judge(results.scenario, results.execution.figures)
+    return [*results.verdict.failures, *plan_fails]
 
 
-# -- report and recording -----------------------------------------------------------------------
+# -- one run ------------------------------------------------------------------------------------
 
 
-def _finish_report(st: _State) -> None:
-    r = st.report
-    stages = r["stages"]
-    if not stages["verdict"]["ran"]:
-        missing = [k for k in rep.STAGES if k != "record" and not stages[k]["ran"]]
-        st.failures.append(
-            "not judged: stage(s) " + ", ".join(missing) + " did not run, so no verdict"
-        )
-    r["failures"] = list(st.failures)
-    r["passed"] = bool(stages["verdict"]["ran"] and not st.failures)
-
-
-def _part(g: Any, color: tuple[int, int, int]) -> Any:
-    """One world collision shape (``lab.sim.objects.BodyGeometry``) as a recorder primitive."""
-    from lab import record as rec
-
-    size = np.asarray(g.size, dtype=float)
-    if g.shape == "box":
-        return rec.Part("box", size / 2, color=color)
-    if g.shape == "ellipsoid":
-        return rec.Part("ellipsoid", size, color=color)
-    if g.shape == "cylinder":
-        return rec.Part("cylinder", np.array([size[0], size[0], size[1] / 2]), color=color)
-    if g.shape == "convex" and g.vertices is not None and g.faces is not None:
-        return rec.Part("mesh", size / 2, color=color, vertices=g.vertices, faces=g.faces)
-    return None
-
-
-def _geometry_parts(st: _State) -> Any:
-    """World shapes as recorder bodies; the object's links move with the traced joints.
-
-    A moving link's pose at trace time t: ``T_obj · Tz(advance) · Rz(angle) · T_obj⁻¹ · T_build``
-    (the advance and turn joints act along and about the object's z; the trace measures both
-    from the start of the execution, when the world was as built).
-    """
-    from lab import record as rec
-
-    colors = {"fixture": (110, 110, 120), "pedestal": (140, 140, 150), "floor": (200, 200, 200)}
-    T_obj = st.scenario.T_base_object()
-    T_inv = np.linalg.inv(T_obj)
-    tr = st.execution.trace if st.execution is not None else None
-    bodies = []
-    for i, g in enumerate(st.world_geometry):
-        if g.name.startswith("obstacle"):
-            color = (220, 60, 60)
-        elif g.moving:
-            color = (230, 190, 60)
+def _skill_stages(
+    results: RunResults,
+    report: dict[str, Any],
+    stages: _Stages,
+    rngs: dict[str, np.random.Generator],
+    given: tuple[DemoSet | None, str | None, PreparedSkill | None],
+) -> None:
+    """The demonstrate and learn stages (the skill's part taken from ``prepared`` when given)."""
+    demos, source, prepared = given
+    sc = results.scenario
+    demo_set: tuple[DemoSet, str] | None = None
+    with stages.run("demonstrate"):
+        if prepared is not None:
+            demo_set = prepared.demos, prepared.demos_source
         else:
-            color = colors.get(g.name, (160, 160, 160))
-        part = _part(g, color)
-        if part is None:
-            continue
-        name = "".join(ch if ch.isalnum() or ch in "_-" else "_" for ch in g.name)
-        T0 = np.asarray(g.T_base, dtype=float)
-        t = Ts = None
-        if g.moving and tr is not None and len(tr.sim_time):
-            k = len(tr.sim_time)
-            M = np.tile(np.eye(4), (k, 1, 1))
-            ang = np.asarray(tr.object_angle, dtype=float)
-            M[:, :3, :3] = Rotation.from_rotvec(np.outer(ang, [0.0, 0.0, 1.0])).as_matrix()
-            M[:, 2, 3] = np.asarray(tr.object_advance)
-            Ts = T_obj @ M @ (T_inv @ T0)
-            t = np.asarray(tr.sim_time, dtype=float)
-        bodies.append(rec.Body(f"{name}_{i}", (part,), T0, t=t, T_base_body_t=Ts))
-    return tuple(bodies)
+            demo_set = _demonstrations(sc, rngs["demonstrate"], demos, source)
+        rep.fill_demonstrations(report, *demo_set, reused=prepared is not None)
+    with stages.run("learn"):
+        if demo_set is None:
+            raise StageMissing("no demonstrations (the demonstrate stage did not run)")
+        skill = prepared or _learn_skill(sc, *demo_set, rngs["learn"])
+        results.skill, results.reused = skill, prepared is not None
+        results.plan = _plan(sc, skill)
+        rep.fill_plan(report, results.plan)
+        rep.fill_skill(report, skill)
 
 
-def _series(st: _State) -> tuple[Any, ...]:
-    """Time series of the execution trace on ``sim_time``."""
-    from lab import record as rec
-
-    if st.execution is None:
-        return ()
-    tr, f, sc = st.execution.trace, st.execution.figures, st.scenario
-    t = np.asarray(tr.sim_time, dtype=float)
-    if not len(t):
-        return ()
-    k = len(t)
-    out = []
-    clear = np.asarray(tr.clearance, dtype=float)
-    out.append(
-        rec.Series(
-            "clearance",
-            t,
-            np.column_stack([np.where(np.isfinite(clear), clear, np.nan), np.full(k, _margin(sc))]),
-            ("clearance_m", "margin_m"),
-        )
-    )
-    lower, upper = np.radians(f.joint_lower_deg), np.radians(f.joint_upper_deg)
-    q = np.asarray(tr.q, dtype=float)
-    tau = np.asarray(tr.joint_torque, dtype=float)
-    tmax = np.asarray(f.max_joint_torque_nm, dtype=float)
-    for j in range(q.shape[1]):
-        out.append(
-            rec.Series(
-                f"joints/A{j + 1}",
-                t,
-                np.degrees(np.column_stack([q[:, j], np.full(k, lower[j]), np.full(k, upper[j])])),
-                (f"A{j + 1}_deg", "lower_deg", "upper_deg"),
-            )
-        )
-        out.append(
-            rec.Series(
-                f"torques/A{j + 1}",
-                t,
-                np.column_stack([tau[:, j], np.full(k, -tmax[j]), np.full(k, tmax[j])]),
-                (f"A{j + 1}_nm", "min_nm", "max_nm"),
-            )
-        )
-    angle = sc.turn_sign * np.degrees(np.asarray(tr.object_angle, dtype=float))
-    out.append(
-        rec.Series(
-            "twist/angle_deg",
-            t,
-            np.column_stack([angle, np.full(k, sc.task.turn_deg)]),
-            ("turned_deg", "target_deg"),
-        )
-    )
-    adv = np.asarray(tr.object_advance, dtype=float) * 1000.0
-    out.append(
-        rec.Series(
-            "twist/advance_mm",
-            t,
-            np.column_stack([adv, np.full(k, sc.expected_advance_m * 1000.0)]),
-            ("advance_mm", "expected_mm"),
-        )
-    )
-    out.append(
-        rec.Series("twist/slip_deg", t, np.degrees(np.asarray(tr.slip, dtype=float)), ("slip_deg",))
-    )
-    out.append(
-        rec.Series(
-            "grip/force_n",
-            t,
-            np.column_stack([np.asarray(tr.grip_force, float), np.full(k, sc.grasp.force_n)]),
-            ("pad_force_n", "commanded_n"),
-        )
-    )
-    out.append(rec.Series("grip/phase", t, np.asarray(tr.phase, dtype=float), ("phase_index",)))
-    return tuple(out)
+def _world_stages(results: RunResults, report: dict[str, Any], stages: _Stages, gui: bool) -> None:
+    """World, check, execute and verdict, inside the run's physics client and IK solver."""
+    with contextlib.ExitStack() as held:
+        ik = held.enter_context(IKSolver())
+        client = held.enter_context(physics_client(gui))
+        world: World | None = None
+        with stages.run("world", timing="execute"):
+            world = held.enter_context(build_world(results.scenario, client))
+            results.world_geometry = tuple(world.geometry)
+        with stages.run("check"):
+            results.reach = _reachability(results.scenario, ik)
+            rep.fill_reachability(report, results.reach)
+            stages.failures.extend(results.reach.failures)
+            results.checked = _check(results, ik)
+            rep.fill_check(report, results.checked)
+            sel = results.checked.selection
+            if sel.method is None:
+                stages.failures.append(
+                    "no feasible approach candidate: " + "; ".join(sel.reasons[1:])
+                )
+        with stages.run("execute"):
+            results.execution = _execute(results, world, ik)
+            rep.fill_execution(report, results.execution)
+            stages.timings["execute_phases"] = dict(results.execution.wall_s)
+        with stages.run("verdict", timing="execute"):
+            stages.failures.extend(_verdict(results))
 
 
-def _margin(sc: Scenario) -> float:
-    m = sc.expect.min_clearance_m
-    return sc.checks.clearance_margin_m if m is None else m
+def _record(
+    results: RunResults, report: dict[str, Any], stages: _Stages, out: Path | None
+) -> Path | None:
+    """Write the recording of what the stages produced; a failure is named, never lost."""
+    from lab import record as rec  # rerun is imported only by runs that record
+
+    rrd_path: Path | None = None
+    with stages.run("record"):
+        data = rec.recording_data(results, report)
+        if out is not None:
+            path = out / f"{results.scenario.name}.rrd"
+            try:
+                rrd_path = rec.write_recording(path, data)
+            except OSError as exc:
+                raise StageFailed("record", f"cannot write {path.name}: {_why(exc)}") from exc
+            report["recording"] = rrd_path.name
+    rep.finish(report, stages.failures)
+    return rrd_path
 
 
-def _twist_profile(st: _State) -> Any:
-    """Turned angle (deg, in the task's sense) against progress (%) for the 2-D twist plot."""
-    from lab import record as rec
-
-    L: Learned = st.learned
-    ch, sign = L.twist_channel, st.scenario.turn_sign
-
-    def curve(X: np.ndarray) -> np.ndarray:
-        a = np.asarray(X, dtype=float)[:, ch]
-        return np.column_stack([np.linspace(0.0, 100.0, len(a)), sign * np.degrees(a - a[0])])
-
-    raw = []
-    for d in st.demos.twist:
-        X = d.pose6()
-        X[:, 3:6] -= 2 * np.pi * np.round((X[0, 3:6] - L.twist.mean[0, 3:6]) / (2 * np.pi))
-        raw.append(curve(X))
-    aligned = [curve(a) for a in L.twist.aligned]
-    mean = curve(np.mean(L.twist.aligned, axis=0))
-    return rec.Profile(
-        raw=tuple(raw),
-        aligned=tuple(aligned),
-        mean=mean,
-        gmr=curve(L.twist.mean),
-        gmr_sigma_deg=np.degrees(np.sqrt(np.clip(L.twist.cov[:, ch, ch], 0.0, None))),
-    )
+def _why(exc: OSError) -> str:
+    return exc.strerror or str(exc)
 
 
-def _recording_data(st: _State) -> Any:
-    """Copy what the stages produced into the recorder's plain-array form."""
-    from lab import record as rec
-
-    robot = tcp_t = tcp_p = None
-    arm = tuple(f"iiwa_joint_{i}" for i in range(1, 8))
-    if st.execution is not None and len(st.execution.trace.sim_time):
-        tr = st.execution.trace
-        tcp_t, tcp_p = np.asarray(tr.sim_time), np.asarray(tr.tcp_pos)
-        robot = rec.JointMotion(
-            tcp_t,
-            (*arm, "finger_joint_left", "finger_joint_right"),
-            np.column_stack([np.asarray(tr.q), np.asarray(tr.fingers)]),
-        )
-    elif st.q_start is not None:
-        # Nothing executed: the robot standing at the IK answer for the start pose.
-        robot = rec.JointMotion(np.zeros(1), arm, np.asarray(st.q_start, dtype=float)[None, :])
-    demos_approach = tuple(np.asarray(d.position) for d in st.demos.approach) if st.demos else ()
-    demos_twist = tuple(np.asarray(d.position) for d in st.demos.twist) if st.demos else ()
-    candidates: tuple[Any, ...] = ()
-    gmr = profile = None
-    if st.learned is not None:
-        by_method = {c["method"]: c for c in st.report["approach"]["candidates"]}
-        candidates = tuple(
-            rec.CandidatePath(
-                m,
-                np.asarray(c.Y),
-                by_method[m]["feasible"],
-                bool(by_method[m]["selected"]),
-            )
-            for m, c in st.learned.candidates.items()
-        )
-        tw = st.learned.twist
-        gmr = rec.GMRBand(np.asarray(tw.mean[:, :3]), np.asarray(tw.cov[:, :3, :3]))
-        profile = _twist_profile(st)
-    return rec.RecordingData(
-        scenario=st.scenario.name,
-        seed=st.scenario.seed,
-        verdict_md=rep.verdict_markdown(rep.to_jsonable(st.report)),  # as the JSON file reads
-        provenance_md=rep.provenance_markdown(st.report),
-        robot=robot,
-        bodies=_geometry_parts(st),
-        tcp_t=tcp_t,
-        tcp_positions=tcp_p,
-        series=_series(st),
-        demos_approach=demos_approach,
-        demos_twist=demos_twist,
-        gmr=gmr,
-        candidates=candidates,
-        profile=profile,
-    )
+def _write_outputs(
+    name: str, report: dict[str, Any], stages: _Stages, out: Path, rrd_path: Path | None
+) -> tuple[Path, Path | None]:
+    """The log of the bugs (if any) and the JSON report, both atomic; an error is one line."""
+    log_path = None
+    target = out / f"{name}.json"
+    try:
+        if stages.tracebacks:
+            log_path = out / f"{name}.log"
+            rep.write_text_atomic(log_path, "\n".join(stages.tracebacks))
+        rep.write_json_atomic(target, report)
+    except OSError as exc:
+        if rrd_path is not None:  # a recording without its report would be an orphan
+            rrd_path.unlink(missing_ok=True)
+        raise OutputError(f"{name}: cannot write {target}: {_why(exc)}") from exc
+    except BaseException:
+        if rrd_path is not None:
+            rrd_path.unlink(missing_ok=True)
+        raise
+    return target, log_path
 
 
 def run_scenario(
@@ -696,72 +453,41 @@ def run_scenario(
     scenario_file: str | Path | None = None,
     out_dir: str | Path | None = "recordings",
     record: bool = True,
-    demos: Any = None,
+    demos: DemoSet | None = None,
     demos_source: str | None = None,
     gui: bool = False,
     on_stage: StageCallback | None = None,
+    prepared: PreparedSkill | None = None,
 ) -> RunOutcome:
     """Run one scenario end to end; write ``out_dir/<name>.json`` (+ ``.rrd`` when ``record``).
 
-    ``demos`` (a ``DemoSet``, e.g. from ``load_demos``) replaces the scripted demonstrator.
-    ``out_dir=None`` writes nothing (benchmarks); the report is returned either way.
+    ``demos`` (a ``DemoSet``, e.g. from ``load_demos``) replaces the scripted demonstrator;
+    ``prepared`` (from :func:`prepare_skill`) replaces demonstrating and learning the skill.
+    ``out_dir=None`` writes nothing (benchmarks); the report is returned either way. Raises
+    :class:`OutputError` when the report cannot be written, ``ValueError`` for a ``prepared``
+    skill of another task; every failure inside a stage ends in the report instead.
     """
+    if prepared is not None and (demos is not None or prepared.key != skill_key(scenario)):
+        raise ValueError(
+            f"{scenario.name}: the prepared skill is for another task (or demos were also given)"
+        )
     t_total = time.perf_counter()
-    rng = np.random.default_rng(scenario.seed)
-    children = rng.spawn(len(RNG_ORDER))
-    st = _State(
-        scenario=scenario,
-        rngs=dict(zip(RNG_ORDER, children, strict=True)),
-        report=rep.skeleton(scenario),
-    )
-    st.report["provenance"] = rep.provenance(scenario, scenario_file)
-    stages = _Stages(st, on_stage)
-
-    from lab.sim.ik import IKSolver
-
-    with IKSolver() as ik, _physics(gui) as client:
-        world = None
-        with stages.run("demonstrate"):
-            _demonstrate(st, demos, demos_source)
-        with stages.run("learn"):
-            _learn(st)
-        with stages.run("world", timing="execute"):
-            world = _build_world(st, client)
-        with stages.run("check"):
-            _reachability(st, ik)
-            _check(st, ik)
-        with stages.run("execute"):
-            if world is None:
-                raise StageMissing("no world (the world stage did not run)")
-            _execute(st, world, ik)
-        with stages.run("verdict", timing="execute"):
-            _verdict(st)
-
+    results = RunResults(scenario)
+    report = rep.skeleton(scenario)
+    report["provenance"] = rep.provenance(scenario, scenario_file)
+    stages = _Stages(scenario.name, report, on_stage)
+    _skill_stages(results, report, stages, run_rngs(scenario), (demos, demos_source, prepared))
+    _world_stages(results, report, stages, gui)
+    report["stages"]["record"] = {"ran": False, "reason": "--no-record"}
+    rep.finish(report, stages.failures)
     out = Path(out_dir) if out_dir is not None else None
-    rrd_path: Path | None = None
-    st.report["stages"]["record"] = {"ran": False, "reason": "--no-record"}
-    _finish_report(st)
-    if record:
-        try:
-            with stages.run("record"):
-                from lab import record as rec
-
-                data = _recording_data(st)
-                if out is not None:
-                    rrd_path = rec.write_recording(out / f"{scenario.name}.rrd", data)
-                    st.report["recording"] = rrd_path.name
-        except Exception as exc:  # keep the report: a failed recording is named, not lost
-            traceback.print_exc()
-            st.report["stages"]["record"] = {"ran": False, "reason": f"failed: {exc}"}
-            st.failures.append(f"recording failed: {type(exc).__name__}: {exc}")
-            st.report["failures"] = list(st.failures)
-            st.report["passed"] = False
-    st.timings["total"] = time.perf_counter() - t_total
-    st.report["timings_s"] = {k: st.timings.get(k, 0.0) for k in rep.TIMING_KEYS}
-    if "execute_phases" in st.timings:
-        st.report["timings_s"]["execute_phases"] = st.timings["execute_phases"]
-    report = rep.to_jsonable(st.report)  # what is returned is exactly what the file holds
-    json_path = None
+    rrd_path = _record(results, report, stages, out) if record else None
+    stages.timings["total"] = time.perf_counter() - t_total
+    rep.fill_timings(report, stages.timings)
+    report = rep.to_jsonable(report)  # what is returned is exactly what the file holds
+    json_path = log_path = None
     if out is not None:
-        json_path = rep.write_json_atomic(out / f"{scenario.name}.json", report)
-    return RunOutcome(scenario.name, report, json_path, rrd_path)
+        json_path, log_path = _write_outputs(scenario.name, report, stages, out, rrd_path)
+    return RunOutcome(
+        scenario.name, report, json_path, rrd_path, log_path, stages.bugs, stages.tracebacks
+    )

@@ -38,6 +38,7 @@ import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import rerun as rr
@@ -47,6 +48,11 @@ from rerun.chunk import RrdReader
 from scipy.spatial.transform import Rotation
 
 from lab.paths import ROBOT_URDF
+
+if TYPE_CHECKING:
+    from lab.execute import Execution
+    from lab.sim.objects import BodyGeometry
+    from lab.stage_results import PreparedSkill, RunResults
 
 __all__ = [
     "METHOD_COLORS",
@@ -63,6 +69,7 @@ __all__ = [
     "check_recording",
     "entity_rows",
     "open_viewer",
+    "recording_data",
     "viewer_command",
     "write_recording",
 ]
@@ -506,3 +513,203 @@ def open_viewer(path: str | Path, web: bool = False) -> int:
     """Run the viewer on a checked recording until the user closes it; returns its exit code."""
     check_recording(path)
     return subprocess.call(viewer_command(path, web))
+
+
+# -- what a run's recording shows, built from the stages' results ---------------------------------
+
+_BODY_COLORS = {"fixture": (110, 110, 120), "pedestal": (140, 140, 150), "floor": (200, 200, 200)}
+_ARM_JOINTS = tuple(f"iiwa_joint_{i}" for i in range(1, 8))
+
+
+def recording_data(results: RunResults, report: dict[str, Any]) -> RecordingData:
+    """Copy what the stages produced into the recorder's plain-array form.
+
+    ``report`` is the run's report as far as it is filled (the verdict text shown in the
+    recording is the one the JSON file holds).
+    """
+    from lab import report as rep
+
+    sc, skill = results.scenario, results.skill
+    tcp_t = tcp_p = None
+    if results.execution is not None and len(results.execution.trace.sim_time):
+        tcp_t = np.asarray(results.execution.trace.sim_time)
+        tcp_p = np.asarray(results.execution.trace.tcp_pos)
+    demos = skill.demos if skill is not None else None
+    gmr = None
+    if skill is not None:
+        gmr = GMRBand(np.asarray(skill.twist.mean[:, :3]), np.asarray(skill.twist.cov[:, :3, :3]))
+    return RecordingData(
+        scenario=sc.name,
+        seed=sc.seed,
+        verdict_md=rep.verdict_markdown(rep.to_jsonable(report)),
+        provenance_md=rep.provenance_markdown(report),
+        robot=_robot_motion(results),
+        bodies=_bodies(results),
+        tcp_t=tcp_t,
+        tcp_positions=tcp_p,
+        series=_series(results),
+        demos_approach=tuple(np.asarray(d.position) for d in demos.approach) if demos else (),
+        demos_twist=tuple(np.asarray(d.position) for d in demos.twist) if demos else (),
+        gmr=gmr,
+        candidates=_candidates(results, report),
+        profile=_twist_profile(skill, sc.turn_sign) if skill is not None else None,
+    )
+
+
+def _robot_motion(results: RunResults) -> JointMotion | None:
+    """The executed joint motion, or the robot standing at its start posture when nothing ran."""
+    ex = results.execution
+    if ex is not None and len(ex.trace.sim_time):
+        tr = ex.trace
+        return JointMotion(
+            np.asarray(tr.sim_time),
+            (*_ARM_JOINTS, "finger_joint_left", "finger_joint_right"),
+            np.column_stack([np.asarray(tr.q), np.asarray(tr.fingers)]),
+        )
+    if results.reach is not None:
+        q = np.asarray(results.reach.q_start, dtype=float)
+        return JointMotion(np.zeros(1), _ARM_JOINTS, q[None, :])
+    return None
+
+
+def _candidates(results: RunResults, report: dict[str, Any]) -> tuple[CandidatePath, ...]:
+    if results.plan is None:
+        return ()
+    rows = {c["method"]: c for c in report["approach"]["candidates"]}
+    return tuple(
+        CandidatePath(m, np.asarray(c.Y), rows[m]["feasible"], bool(rows[m]["selected"]))
+        for m, c in results.plan.candidates.items()
+    )
+
+
+def _part(g: BodyGeometry, color: tuple[int, int, int]) -> Part | None:
+    """One world collision shape as a recorder primitive (None: a shape it cannot draw)."""
+    size = np.asarray(g.size, dtype=float)
+    if g.shape == "box":
+        return Part("box", size / 2, color=color)
+    if g.shape == "ellipsoid":
+        return Part("ellipsoid", size, color=color)
+    if g.shape == "cylinder":
+        return Part("cylinder", np.array([size[0], size[0], size[1] / 2]), color=color)
+    if g.shape == "convex" and g.vertices is not None and g.faces is not None:
+        return Part("mesh", size / 2, color=color, vertices=g.vertices, faces=g.faces)
+    return None
+
+
+def _body_color(g: BodyGeometry) -> tuple[int, int, int]:
+    if g.name.startswith("obstacle"):
+        return (220, 60, 60)
+    if g.moving:
+        return (230, 190, 60)
+    return _BODY_COLORS.get(g.name, (160, 160, 160))
+
+
+def _bodies(results: RunResults) -> tuple[Body, ...]:
+    """World shapes as recorder bodies; the object's links move with the traced joints.
+
+    A moving link's pose at trace time t: ``T_obj · Tz(advance) · Rz(angle) · T_obj⁻¹ · T_build``
+    (the advance and turn joints act along and about the object's z; the trace measures both
+    from the start of the execution, when the world was as built).
+    """
+    T_obj = results.scenario.T_base_object()
+    T_inv = np.linalg.inv(T_obj)
+    tr = results.execution.trace if results.execution is not None else None
+    bodies = []
+    for i, g in enumerate(results.world_geometry):
+        part = _part(g, _body_color(g))
+        if part is None:
+            continue
+        name = "".join(ch if ch.isalnum() or ch in "_-" else "_" for ch in g.name)
+        T0 = np.asarray(g.T_base, dtype=float)
+        t = Ts = None
+        if g.moving and tr is not None and len(tr.sim_time):
+            M = np.tile(np.eye(4), (len(tr.sim_time), 1, 1))
+            ang = np.asarray(tr.object_angle, dtype=float)
+            M[:, :3, :3] = Rotation.from_rotvec(np.outer(ang, [0.0, 0.0, 1.0])).as_matrix()
+            M[:, 2, 3] = np.asarray(tr.object_advance)
+            Ts = T_obj @ M @ (T_inv @ T0)
+            t = np.asarray(tr.sim_time, dtype=float)
+        bodies.append(Body(f"{name}_{i}", (part,), T0, t=t, T_base_body_t=Ts))
+    return tuple(bodies)
+
+
+def _with_bounds(x: np.ndarray, *bounds: float | np.floating) -> np.ndarray:
+    """``x`` (k,) and one constant column per bound: a measured line with its limits."""
+    return np.column_stack([x, *(np.full(len(x), b) for b in bounds)])
+
+
+def _series(results: RunResults) -> tuple[Series, ...]:
+    """Time series of the execution trace on ``sim_time`` (empty when nothing executed)."""
+    if results.execution is None or not len(results.execution.trace.sim_time):
+        return ()
+    tr, sc = results.execution.trace, results.scenario
+    t = np.asarray(tr.sim_time, dtype=float)
+    margin = sc.checks.clearance_margin_m
+    if sc.expect.min_clearance_m is not None:
+        margin = sc.expect.min_clearance_m
+    clear = np.asarray(tr.clearance, dtype=float)
+    clear = np.where(np.isfinite(clear), clear, np.nan)
+    out = [Series("clearance", t, _with_bounds(clear, margin), ("clearance_m", "margin_m"))]
+    out += _joint_series(results.execution, t)
+    angle = sc.turn_sign * np.degrees(np.asarray(tr.object_angle, dtype=float))
+    adv = np.asarray(tr.object_advance, dtype=float) * 1000.0
+    force = np.asarray(tr.grip_force, dtype=float)
+    out += [
+        Series(
+            "twist/angle_deg",
+            t,
+            _with_bounds(angle, sc.task.turn_deg),
+            ("turned_deg", "target_deg"),
+        ),
+        Series(
+            "twist/advance_mm",
+            t,
+            _with_bounds(adv, sc.expected_advance_m * 1000.0),
+            ("advance_mm", "expected_mm"),
+        ),
+        Series("twist/slip_deg", t, np.degrees(np.asarray(tr.slip, dtype=float)), ("slip_deg",)),
+        Series(
+            "grip/force_n", t, _with_bounds(force, sc.grasp.force_n), ("pad_force_n", "commanded_n")
+        ),
+        Series("grip/phase", t, np.asarray(tr.phase, dtype=float), ("phase_index",)),
+    ]
+    return tuple(out)
+
+
+def _joint_series(execution: Execution, t: np.ndarray) -> list[Series]:
+    """Each joint's angle against its range and its torque against the data sheet."""
+    tr, f = execution.trace, execution.figures
+    lower, upper = np.radians(f.joint_lower_deg), np.radians(f.joint_upper_deg)
+    q = np.asarray(tr.q, dtype=float)
+    tau = np.asarray(tr.joint_torque, dtype=float)
+    tmax = np.asarray(f.max_joint_torque_nm, dtype=float)
+    out = []
+    for j in range(q.shape[1]):
+        a = f"A{j + 1}"
+        angles = np.degrees(_with_bounds(q[:, j], lower[j], upper[j]))
+        out.append(Series(f"joints/{a}", t, angles, (f"{a}_deg", "lower_deg", "upper_deg")))
+        torques = _with_bounds(tau[:, j], -tmax[j], tmax[j])
+        out.append(Series(f"torques/{a}", t, torques, (f"{a}_nm", "min_nm", "max_nm")))
+    return out
+
+
+def _twist_profile(skill: PreparedSkill, sign: float) -> Profile:
+    """Turned angle (deg, in the task's sense) against progress (%) for the 2-D twist plot."""
+    tw, ch = skill.twist, skill.twist_channel
+
+    def curve(X: np.ndarray) -> np.ndarray:
+        a = np.asarray(X, dtype=float)[:, ch]
+        return np.column_stack([np.linspace(0.0, 100.0, len(a)), sign * np.degrees(a - a[0])])
+
+    raw = []
+    for d in skill.demos.twist:
+        X = d.pose6()
+        X[:, 3:6] -= 2 * np.pi * np.round((X[0, 3:6] - tw.mean[0, 3:6]) / (2 * np.pi))
+        raw.append(curve(X))
+    return Profile(
+        raw=tuple(raw),
+        aligned=tuple(curve(a) for a in tw.aligned),
+        mean=curve(np.mean(tw.aligned, axis=0)),
+        gmr=curve(tw.mean),
+        gmr_sigma_deg=np.degrees(np.sqrt(np.clip(tw.cov[:, ch, ch], 0.0, None))),
+    )

@@ -21,13 +21,18 @@ import tempfile
 from collections.abc import Mapping
 from importlib import metadata
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 import lab
 from lab.paths import REPO_ROOT, URDF_DIR
 from lab.scenario import Scenario
+
+if TYPE_CHECKING:
+    from lab.demo.data import DemoSet
+    from lab.execute import Execution
+    from lab.stage_results import Checked, Plan, PreparedSkill, Reachability
 
 SCHEMA = "screwlab.report/1"
 #: Stage names in pipeline order (``stages`` in the report says which ran and why not).
@@ -62,6 +67,7 @@ def skeleton(scenario: Scenario) -> dict[str, Any]:
         "stages": {s: {"ran": False, "reason": "not reached"} for s in STAGES},
         "demonstrations": {
             "source": None,
+            "reused": False,
             "approach": {"count": None, "lengths": None},
             "twist": {"count": None, "lengths": None, "outliers_removed": None},
         },
@@ -94,15 +100,138 @@ def skeleton(scenario: Scenario) -> dict[str, Any]:
     }
 
 
-def merge(base: dict[str, Any], update: Mapping[str, Any]) -> dict[str, Any]:
-    """Recursive dict update (``update`` wins); returns a new dict."""
-    out = copy.deepcopy(base)
-    for k, v in update.items():
-        if isinstance(v, Mapping) and isinstance(out.get(k), dict):
-            out[k] = merge(out[k], v)
-        else:
-            out[k] = copy.deepcopy(v)
-    return out
+#: Pose columns of a twist, for the per-channel smoothness figures.
+CHANNELS = ("x", "y", "z", "alpha", "beta", "gamma")
+
+
+# -- filling the report from the stages' results --------------------------------------------------
+
+
+def fill_demonstrations(
+    report: dict[str, Any], demos: DemoSet, source: str, *, reused: bool
+) -> None:
+    """Where the demonstrations came from, how many and how long."""
+    d = report["demonstrations"]
+    d.update(source=source, reused=reused)
+    d["approach"] = {"count": len(demos.approach), "lengths": [len(x.t) for x in demos.approach]}
+    d["twist"].update(count=len(demos.twist), lengths=[len(x.t) for x in demos.twist])
+
+
+def fill_skill(report: dict[str, Any], skill: PreparedSkill) -> None:
+    """What the learner made of the demonstrations: outliers removed, the twist's statistics."""
+    tw = skill.twist
+    report["demonstrations"]["approach"]["outliers_removed"] = skill.approach_outliers
+    report["demonstrations"]["twist"]["outliers_removed"] = tw.outliers_removed
+    ch = skill.twist_channel
+    r = report["twist"]
+    r["gmm_components"] = tw.n_components
+    r["bic"] = {str(k): v for k, v in sorted(tw.bic.items())}
+    r["smoothness_channel"] = CHANNELS[ch]
+    for measure in ("peak_to_peak", "variance"):
+        src = tw.stats[measure]
+        r[measure] = {k: float(np.asarray(src[k])[ch]) for k in ("raw", "mean", "gmr")}
+        r[f"{measure}_by_channel"] = {
+            k: dict(zip(CHANNELS, np.asarray(src[k], dtype=float).tolist(), strict=True))
+            for k in ("raw", "mean", "gmr")
+        }
+    r["learned_turn_deg"] = float(np.degrees(tw.mean[-1, ch] - tw.mean[0, ch]))
+    r["gmr_length"] = len(tw.t)
+
+
+def fill_plan(report: dict[str, Any], plan: Plan) -> None:
+    """The planning obstacles and one unchecked row per approach candidate."""
+    a = report["approach"]
+    a["planning_obstacles"] = [
+        {
+            "name": o.name,
+            "center_m": o.center_m,
+            "semi_axes_m": o.semi_axes_m,
+            "exponents": o.exponents,
+            "grown_by_m": o.grown_by_m,
+        }
+        for o in plan.obstacles
+    ]
+    a["candidates"] = [
+        {
+            "method": c.method,
+            "error_m": c.error_m,
+            "max_error_m": c.max_error_m,
+            "end_error_pct": c.end_error_pct,
+            "min_clearance_m": None,
+            "within_limits": None,
+            "collision_free": None,
+            "feasible": None,
+            "selected": False,
+            "reasons": [],
+            "planned_min_C": c.min_C,
+            "planned_collides": c.collided,
+            "duration_s": float(c.t[-1]),
+        }
+        for c in plan.candidates.values()
+    ]
+
+
+def fill_reachability(report: dict[str, Any], reach: Reachability) -> None:
+    """IK of the start, pre-grasp and grasp poses."""
+    report["reachability"] = {name: dataclasses.asdict(p) for name, p in reach.poses.items()}
+
+
+def fill_check(report: dict[str, Any], checked: Checked) -> None:
+    """Each candidate's check figures, the selection and why."""
+    a, sel = report["approach"], checked.selection
+    for c in a["candidates"]:
+        c.update(checked.checks[c["method"]].summary())
+        c["selected"] = c["method"] == sel.method
+    a["selected"] = sel.method
+    a["tie"] = list(sel.ties) or None
+    a["selection_reasons"] = list(sel.reasons)
+    if sel.method is not None:
+        a["planned_end_error_pct"] = checked.checks[sel.method].end_error_pct
+
+
+def fill_execution(report: dict[str, Any], execution: Execution) -> None:
+    """The executed figures (approach, twist and the ``execution`` block)."""
+    f, tr = execution.figures, execution.trace
+    a, tw = report["approach"], report["twist"]
+    a["executed_end_error_pct"] = f.executed_end_error_pct
+    a["executed_min_clearance_m"] = f.executed_min_clearance_m
+    tw.update(
+        turned_angle_deg=f.turned_angle_deg,
+        slip_deg=f.slip_deg,
+        axial_advance_mm=f.axial_advance_mm,
+        expected_advance_mm=f.expected_advance_mm,
+        regrasps=f.regrasps,
+        peak_joint_torque_nm=list(f.peak_joint_torque_nm),
+    )
+    ex = f.as_dict()
+    ex["trace_samples"] = len(tr.sim_time)
+    ex["sim_time_s"] = float(tr.sim_time[-1]) if len(tr.sim_time) else 0.0
+    ex["steps"] = dict(execution.steps)
+    ex["solver_iterations"] = dict(execution.solver_iterations)
+    report["execution"] = ex
+
+
+def finish(report: dict[str, Any], failures: list[str]) -> None:
+    """``failures`` and ``passed``: a pass needs a verdict and no failure at all.
+
+    A run whose verdict stage did not run is not judged, so it is not a pass either; the
+    stages that did not run are named after ``failures``. Calling it again after a later
+    stage failed (the recording) gives the same list plus that failure, nothing twice.
+    """
+    stages = report["stages"]
+    out = list(failures)
+    if not stages["verdict"]["ran"]:
+        missing = [k for k in STAGES if k != "record" and not stages[k]["ran"]]
+        out.append("not judged: stage(s) " + ", ".join(missing) + " did not run, so no verdict")
+    report["failures"] = out
+    report["passed"] = bool(stages["verdict"]["ran"] and not out)
+
+
+def fill_timings(report: dict[str, Any], timings: Mapping[str, Any]) -> None:
+    """``timings_s``: every key of :data:`TIMING_KEYS` (0 when it did not run) and the phases."""
+    report["timings_s"] = {k: timings.get(k, 0.0) for k in TIMING_KEYS}
+    if "execute_phases" in timings:
+        report["timings_s"]["execute_phases"] = timings["execute_phases"]
 
 
 def sha256_file(path: str | Path) -> str:
@@ -177,11 +306,14 @@ def dumps(data: Mapping[str, Any]) -> str:
     return json.dumps(to_jsonable(data), indent=2, allow_nan=False) + "\n"
 
 
-def write_json_atomic(path: str | Path, data: Mapping[str, Any]) -> Path:
-    """Write ``data`` as JSON to ``path``: temp file in the same dir, fsync, then rename."""
+def write_text_atomic(path: str | Path, text: str) -> Path:
+    """Write ``text`` to ``path``: temp file in the same dir, fsync, then rename.
+
+    Whatever interrupts it (a full disk, a signal) leaves either the old file or the new one
+    under ``path``, never half of one, and no temp file.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    text = dumps(data)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; a report is for everyone
@@ -194,6 +326,11 @@ def write_json_atomic(path: str | Path, data: Mapping[str, Any]) -> Path:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def write_json_atomic(path: str | Path, data: Mapping[str, Any]) -> Path:
+    """Write ``data`` as JSON to ``path`` atomically (see :func:`write_text_atomic`)."""
+    return write_text_atomic(path, dumps(data))
 
 
 def _umask() -> int:

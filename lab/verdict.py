@@ -1,19 +1,26 @@
 """Verdict: each measured figure against the scenario's ``expect`` block, in plain words.
 
-The defaults every scenario must meet (issue 6): turned angle within ±3° of the target, axial
+The defaults every scenario must meet: turned angle within ±3° of the target, axial
 advance within 0.1 mm of pitch × turns, slip ≤ 2°, executed end error ≤ 0.1 %, executed clearance
 ≥ the margin, no obstacle contact, no joint over its position, speed or torque limit, the grip
 force reached, the faucet's end stop never passed. Every failed expectation is listed, not only
-the first, so a user sees all that went wrong in one run.
+the first, so a user sees all that went wrong in one run. What the scenario states about the plan
+(the selected method, whether the plain DMP path collides) is judged too (:func:`judge_plan`),
+so a stated expectation is never checked only by a test.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from lab.exec.figures import ExecutionFigures
 from lab.scenario import Scenario
+
+if TYPE_CHECKING:
+    from lab.check import CandidateCheck, Selection
 
 #: A force-limited drive at ≥ this fraction of its data-sheet torque counts as saturated: the
 #: motors are capped at the data sheet, so saturation is how "over the limit" shows in physics.
@@ -92,6 +99,30 @@ def judge(scenario: Scenario, figures: ExecutionFigures) -> Verdict:
         )
     fails.extend(_joint_failures(f))
     return Verdict(not fails, fails)
+
+
+def judge_plan(
+    scenario: Scenario, checks: Mapping[str, CandidateCheck], selection: Selection
+) -> list[str]:
+    """The plan expectations a scenario states (``expect.selected_method``,
+    ``expect.plain_dmp_collides``): one failure per stated expectation that does not hold."""
+    ex = scenario.expect
+    fails: list[str] = []
+    if ex.selected_method is not None and selection.method != ex.selected_method:
+        fails.append(
+            f"selected approach {selection.method or 'none (nothing feasible)'}, "
+            f"but the scenario expects {ex.selected_method} (expect.selected_method)"
+        )
+    if ex.plain_dmp_collides is not None and "none" in checks:
+        collides = not checks["none"].collision_free
+        if collides != ex.plain_dmp_collides:
+            found = "collides" if collides else "is collision-free"
+            wanted = "to collide" if ex.plain_dmp_collides else "to be collision-free"
+            fails.append(
+                f"the plain DMP path (method none) {found}, but the scenario expects it "
+                f"{wanted} (expect.plain_dmp_collides)"
+            )
+    return fails
 
 
 def _joint_failures(f: ExecutionFigures) -> list[str]:

@@ -11,7 +11,7 @@ from pathlib import Path
 
 from lab.demo.demonstrator import DemonstrationError, demonstrate
 from lab.demo.files import DemoFileError, Fmt, save_demos
-from lab.pipeline import demo_rng
+from lab.rng import demo_rng
 from lab.scenario import ScenarioError, load_scenario
 
 
