@@ -1,29 +1,24 @@
 """The ``lab`` command line: run scenarios, list them, write demonstrations, replay recordings.
 
-Exit codes (DESIGN.md section 8): 0 every scenario passed, 1 any failed its expectations (or
-crashed: the traceback is printed), 2 bad input (a scenario, demonstration or recording file, or
-an option), reported as one ``error: ...`` line without a traceback. All input is checked before
-any scenario runs, so a typo in the fifth file does not cost four runs.
+Exit codes: 0 every scenario passed; 1 any failed (its expectations, a stage that could not run,
+a report that could not be written, or a bug: one ``bug:`` line, the traceback in a ``.log``
+beside the report); 2 bad input (a scenario, demonstration or recording file, or an option),
+reported as one ``error: ...`` line without a traceback; 130 / 143 interrupted by Ctrl-C /
+SIGTERM. All input is checked before any scenario runs, so a typo in the fifth file does not
+cost four runs.
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
-import multiprocessing as mp
 import os
-import queue
 import sys
 import traceback
-from concurrent.futures import Future, ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from lab.scenario import Scenario, ScenarioError, load_scenario
-
-#: Worker-side queue for progress events (set by :func:`_init_worker` in each process).
-_EVENTS: Any = None
 
 
 class InputError(ValueError):
@@ -106,8 +101,18 @@ def _demo_errors() -> tuple[type[BaseException], ...]:
     return (DemoFileError,)
 
 
-def _run_job(job: _Job) -> dict[str, Any]:
-    """Run one scenario (in this process or a worker); returns the report as written."""
+@dataclass
+class _JobResult:
+    """What a run hands back to the parent: the report (None: no report was written) and the
+    one-line messages to print (``bugs`` point to the log with the tracebacks)."""
+
+    report: dict[str, Any] | None
+    bugs: list[str] = field(default_factory=list)
+    error: str | None = None
+
+
+def _run_job(job: _Job) -> _JobResult:
+    """Run one scenario (in this process or a worker); the report as written."""
     from lab.pipeline import run_scenario
 
     scenario = load_scenario(job.file, seed=job.seed)
@@ -117,9 +122,8 @@ def _run_job(job: _Job) -> dict[str, Any]:
         d = _demos_dir(job.demos_dir, scenario)
         source = "files: " + (f"{job.demos_dir.name}/{d.name}" if d != job.demos_dir else d.name)
 
-    def emit(name: str, stage: str, event: str) -> None:
-        if _EVENTS is not None:
-            _EVENTS.put((name, stage, event))
+    def on_stage(name: str, stage: str, event: str) -> None:
+        emit_event((name, stage, event))
 
     outcome = run_scenario(
         scenario,
@@ -129,80 +133,63 @@ def _run_job(job: _Job) -> dict[str, Any]:
         demos=demos,
         demos_source=source,
         gui=job.gui,
-        on_stage=emit,
+        on_stage=on_stage,
     )
-    return outcome.report
+    where = f"; traceback in {outcome.log_path}" if outcome.log_path is not None else ""
+    return _JobResult(outcome.report, [f"bug: {b}{where}" for b in outcome.bugs])
 
 
-class _Direct:
-    """In-process stand-in for the worker queue: events go straight to the progress display."""
+def _guarded_job(job: _Job) -> _JobResult:
+    """:func:`_run_job` that never raises: a failure outside the stages is one line, and an
+    unexpected one a bug with its traceback in ``<out>/<file stem>.log``."""
+    from lab.pipeline import OutputError
 
-    def __init__(self, progress: Any) -> None:
-        self.progress = progress
-
-    def put(self, event: tuple[str, str, str]) -> None:
-        self.progress(*event)
-
-
-def _init_worker(events: Any) -> None:
-    global _EVENTS
-    _EVENTS = events
-    # One BLAS/OpenMP thread per worker: N workers on N cores, no oversubscription.
     try:
-        from threadpoolctl import threadpool_limits
-
-        threadpool_limits(1)
-    except ImportError:  # pragma: no cover - threadpoolctl is a dependency
-        pass
-
-
-def _drain(events: Any, progress: Any) -> None:
-    while True:
+        return _run_job(job)
+    except OutputError as exc:
+        return _JobResult(None, error=f"error: {exc}")
+    except (ScenarioError, InputError, *_demo_errors()) as exc:
+        return _JobResult(None, error=f"error: {exc}")
+    except Exception as exc:
+        log = job.out / f"{job.file.stem}.log"
+        where = f"traceback in {log}"
         try:
-            progress(*events.get_nowait())
-        except queue.Empty:
-            return
+            from lab.report import write_text_atomic
+
+            write_text_atomic(log, traceback.format_exc())
+        except OSError as write_exc:
+            where = f"the traceback could not be written to {log} ({write_exc.strerror})"
+        return _JobResult(
+            None,
+            error=f"bug: {job.file.name}: internal error: {type(exc).__name__}: {exc}; {where}",
+        )
 
 
-def _run_all(jobs: list[_Job], names: list[str], n_jobs: int) -> list[dict[str, Any] | None]:
+#: Where progress events go in this process (the display, or None in a worker: the queue).
+_DISPLAY: Any = None
+
+
+def emit_event(event: tuple[str, str, str]) -> None:
+    from lab.jobs import emit
+
+    if not emit(event) and _DISPLAY is not None:
+        _DISPLAY(*event)
+
+
+def _run_all(jobs: list[_Job], names: list[str], n_jobs: int) -> list[_JobResult]:
+    """Every job, in this process (``n_jobs`` 1) or in workers; interrupts propagate."""
+    global _DISPLAY
+    from lab.jobs import run_jobs
     from lab.progress import RunProgress
 
-    results: list[dict[str, Any] | None] = [None] * len(jobs)
-    ctx = mp.get_context("spawn")
     with RunProgress(names) as progress:
-        if n_jobs == 1:
-            global _EVENTS
-            _EVENTS = _Direct(progress)
-            try:
-                for i, job in enumerate(jobs):
-                    try:
-                        results[i] = _run_job(job)
-                    except (ScenarioError, InputError, *_demo_errors()):
-                        raise
-                    except Exception:
-                        traceback.print_exc()
-            finally:
-                _EVENTS = None
-            return results
-        events = ctx.Queue()
-        with ProcessPoolExecutor(
-            max_workers=n_jobs, mp_context=ctx, initializer=_init_worker, initargs=(events,)
-        ) as pool:
-            futures: dict[Future[dict[str, Any]], int] = {
-                pool.submit(_run_job, job): i for i, job in enumerate(jobs)
-            }
-            pending = set(futures)
-            while pending:
-                with contextlib.suppress(queue.Empty):
-                    progress(*events.get(timeout=0.1))
-                for f in [f for f in pending if f.done()]:
-                    pending.discard(f)
-                    try:
-                        results[futures[f]] = f.result()
-                    except Exception:
-                        traceback.print_exc()
-            _drain(events, progress)
-    return results
+        if n_jobs > 1:
+            return run_jobs(_guarded_job, jobs, n_jobs, on_event=progress)
+        _DISPLAY = progress
+        try:
+            return [_guarded_job(job) for job in jobs]
+        finally:
+            _DISPLAY = None
 
 
 def _fmt(x: Any, scale: float = 1.0, spec: str = ".2f") -> str:
@@ -264,8 +251,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
         _Job(f, args.seed, args.out, not args.no_record, args.demos, args.gui)
         for f in args.scenarios
     ]
-    reports = _run_all(jobs, names, min(args.jobs, len(jobs)))
+    results = _run_all(jobs, names, min(args.jobs, len(jobs)))
+    reports = [r.report for r in results]
     _table(names, reports)
+    for r in results:
+        for line in [*r.bugs, *([r.error] if r.error else [])]:
+            print(line, file=sys.stderr)
     return 0 if all(r is not None and r["passed"] for r in reports) else 1
 
 
@@ -304,16 +295,33 @@ def _cmd_replay(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``lab`` console script; returns the exit code."""
+    """Entry point of the ``lab`` console script; returns the exit code.
+
+    0 all passed, 1 a run failed, 2 bad input, 130 / 143 interrupted by Ctrl-C / SIGTERM (what
+    had finished is kept; nothing that was still running leaves a file behind).
+    """
+    from lab.jobs import Interrupted, sigterm_interrupts
+
     args = _parser().parse_args(argv)
     try:
-        if args.command == "list":
-            return _cmd_list()
-        if args.command == "run":
-            return _cmd_run(args)
-        if args.command == "demos":
-            return _cmd_demos(args)
-        return _cmd_replay(args)
+        with sigterm_interrupts():
+            return _command(args)
     except (ScenarioError, InputError, *_demo_errors()) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("interrupted (Ctrl-C): stopped; finished results are kept", file=sys.stderr)
+        return 130
+    except Interrupted as exc:
+        print(f"interrupted ({exc}): stopped; finished results are kept", file=sys.stderr)
+        return exc.exit_code
+
+
+def _command(args: argparse.Namespace) -> int:
+    if args.command == "list":
+        return _cmd_list()
+    if args.command == "run":
+        return _cmd_run(args)
+    if args.command == "demos":
+        return _cmd_demos(args)
+    return _cmd_replay(args)

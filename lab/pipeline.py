@@ -121,7 +121,7 @@ def _plain_reason(exc: Exception) -> str | None:
     if isinstance(exc, StageFailed):
         return exc.reason
     if isinstance(exc, DemonstrationError):
-        return f"the demonstration cannot be made: {exc}"
+        return f"the {exc.phase} demonstration cannot be made: {exc.problem}"
     if isinstance(exc, PhysicsError):
         return f"the physics simulation failed: {exc}"
     return None
@@ -293,8 +293,10 @@ def _reachability(scenario: Scenario, ik: IKSolver) -> Reachability:
     return Reachability(poses, tuple(failures))
 
 
-def _check(results: RunResults, ik: IKSolver) -> Checked:
+def _check(results: RunResults, world: World | None, ik: IKSolver) -> Checked:
     """Check every candidate against the robot's limits and the world's shapes; select one."""
+    if world is None:
+        raise StageMissing("no world to check against (the world stage did not run)")
     if results.plan is None:
         raise StageMissing("no candidates (the learn stage did not run)")
     assert results.reach is not None  # the check stage computes it first
@@ -386,7 +388,7 @@ def _world_stages(results: RunResults, report: dict[str, Any], stages: _Stages, 
             results.reach = _reachability(results.scenario, ik)
             rep.fill_reachability(report, results.reach)
             stages.failures.extend(results.reach.failures)
-            results.checked = _check(results, ik)
+            results.checked = _check(results, world, ik)
             rep.fill_check(report, results.checked)
             sel = results.checked.selection
             if sel.method is None:

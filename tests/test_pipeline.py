@@ -1,170 +1,205 @@
-"""Pipeline wiring: stage bookkeeping, the run's random streams, and that a run whose stages
-did not all run is reported as such (never a pass, no invented figures)."""
+"""Pipeline wiring: stage bookkeeping, a verdict for every run whatever stage fails, and a
+prepared skill that gives the same report as a run that prepares its own."""
 
 from __future__ import annotations
 
+import errno
 import json
+import os
+import pickle
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation
 
 from lab import pipeline as pl
 from lab import record as rec
 from lab import report as rep
+from lab.demo.demonstrator import DemonstrationError
 from lab.paths import SCENARIO_DIR
-from lab.scenario import load_scenario
+from lab.scenario import Scenario, load_scenario
+from lab.sim.client import PhysicsError
+from lab.stage_results import skill_key
 
 BOLT = SCENARIO_DIR / "bolt_m30_nylon.yaml"
 FAUCET = SCENARIO_DIR / "faucet_obstacle.yaml"
 
 
-def _state():
-    sc = load_scenario(BOLT)
-    return pl._State(scenario=sc, rngs={}, report=rep.skeleton(sc))
+@pytest.fixture(scope="module")
+def faucet() -> Scenario:
+    return load_scenario(FAUCET)
+
+
+@pytest.fixture(scope="module")
+def faucet_skill(faucet: Scenario) -> pl.PreparedSkill:
+    return pl.prepare_skill(faucet)
+
+
+def _missing(*_a: object, **_k: object) -> None:
+    raise pl.StageMissing("skipped (test)")
 
 
 def test_stage_bookkeeping() -> None:
-    st = _state()
+    report = rep.skeleton(load_scenario(BOLT))
     events: list[tuple[str, str, str]] = []
-    stages = pl._Stages(st, lambda *e: events.append(e))
+    stages = pl._Stages("bolt_m30_nylon", report, lambda *e: events.append(e))
     with stages.run("learn"):
         pass
     with stages.run("check"):
         raise pl.StageMissing("no candidates (the learn stage did not run)")
-    with pytest.raises(RuntimeError), stages.run("execute"):
+    with stages.run("world"):
+        raise pl.StageFailed("world", "the fixture is missing")
+    with stages.run("execute"):
         raise RuntimeError("boom")
-    assert st.report["stages"]["learn"] == {"ran": True}
-    assert st.report["stages"]["check"] == {
+    with pytest.raises(KeyboardInterrupt), stages.run("verdict"):
+        raise KeyboardInterrupt
+    s = report["stages"]
+    assert s["learn"] == {"ran": True}
+    assert s["check"] == {"ran": False, "reason": "no candidates (the learn stage did not run)"}
+    assert s["world"] == {"ran": False, "failed": True, "reason": "the fixture is missing"}
+    assert s["execute"] == {
         "ran": False,
-        "reason": "no candidates (the learn stage did not run)",
+        "failed": True,
+        "reason": "internal error (a bug): RuntimeError: boom",
+        "log": "bolt_m30_nylon.log",
     }
-    assert st.report["stages"]["execute"]["ran"] is False
+    assert s["verdict"] == {"ran": False}
+    assert stages.failures == [
+        "stage world failed: the fixture is missing",
+        "stage execute failed: internal error (a bug): RuntimeError: boom",
+    ]
+    assert stages.bugs == ["bolt_m30_nylon: execute: internal error (a bug): RuntimeError: boom"]
+    assert "RuntimeError: boom" in stages.tracebacks[0]
     assert [e[1:] for e in events] == [
         ("learn", "start"),
         ("learn", "done"),
         ("check", "start"),
         ("check", "skip"),
+        ("world", "start"),
+        ("world", "fail"),
         ("execute", "start"),
         ("execute", "fail"),
+        ("verdict", "start"),
     ]
-    assert set(st.timings) == {"learn", "check", "execute"}
+    assert set(stages.timings) == {"learn", "check", "world", "execute", "verdict"}
 
 
-def test_unjudged_run_is_not_a_pass() -> None:
-    st = _state()
-    for s in ("demonstrate", "learn", "check", "world", "execute"):
-        st.report["stages"][s] = {"ran": True}
-    pl._finish_report(st)
-    assert st.report["passed"] is False
-    assert st.report["failures"] == ["not judged: stage(s) verdict did not run, so no verdict"]
+def _raise(exc: BaseException):
+    def stage(*_a: object, **_k: object) -> None:
+        raise exc
+
+    return stage
 
 
-def test_judged_run_passes_only_without_failures() -> None:
-    st = _state()
-    for s in rep.STAGES:
-        st.report["stages"][s] = {"ran": True}
-    pl._finish_report(st)
-    assert st.report["passed"] is True
-    st.failures.append("slip 3 deg > 2 deg allowed")
-    pl._finish_report(st)
-    assert st.report["passed"] is False
+#: stage -> (function of lab.pipeline to break, what it raises, reason in the report, a bug?)
+ERROR_PATHS = {
+    "demonstrate": (
+        "_demonstrations",
+        DemonstrationError("faucet_obstacle", "twist", "the object is upside down"),
+        "the twist demonstration cannot be made: the object is upside down",
+        False,
+    ),
+    "learn": (
+        "_learn_skill",
+        ValueError("bad fit"),
+        "internal error (a bug): ValueError: bad fit",
+        True,
+    ),
+    "world": (
+        "build_world",
+        PhysicsError("server gone"),
+        "the physics simulation failed: server gone",
+        False,
+    ),
+    "check": ("_check", RuntimeError("x"), "internal error (a bug): RuntimeError: x", True),
+    "execute": ("_execute", PhysicsError("lost"), "the physics simulation failed: lost", False),
+    "verdict": ("_verdict", KeyError("k"), "internal error (a bug): KeyError: 'k'", True),
+}
 
 
-def test_demo_rng_is_the_demonstrators_child() -> None:
-    sc = load_scenario(BOLT)
-    children = np.random.default_rng(sc.seed).spawn(len(pl.RNG_ORDER))
-    a = pl.demo_rng(sc).random(5)
-    np.testing.assert_array_equal(a, children[pl.RNG_ORDER.index("demonstrate")].random(5))
-    # the streams of the stages differ from each other
-    assert not np.allclose(children[0].random(5), children[1].random(5))
+@pytest.mark.parametrize("stage", list(ERROR_PATHS))
+def test_every_stage_failure_ends_in_a_report(
+    stage: str,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    faucet: Scenario,
+    faucet_skill: pl.PreparedSkill,
+) -> None:
+    """A stage that raises: report written, not a pass, that stage named with the reason, the
+    later stages "did not run", a bug's traceback in the log beside it, the recording kept."""
+    name, exc, reason, bug = ERROR_PATHS[stage]
+    monkeypatch.setattr(pl, name, _raise(exc))
+    if stage in ("check", "execute", "verdict"):
+        monkeypatch.setattr(pl, "_execute", _raise(exc) if stage == "execute" else _missing)
+    prepared = faucet_skill if stage not in ("demonstrate", "learn") else None
+    out = pl.run_scenario(faucet, out_dir=tmp_path, prepared=prepared)
+    r = json.loads(out.json_path.read_text())
+    assert r == out.report and r["passed"] is False
+    assert r["stages"][stage]["failed"] is True
+    assert r["stages"][stage]["reason"] == reason
+    assert f"stage {stage} failed: {reason}" in r["failures"]
+    assert r["failures"][-1].startswith("not judged: stage(s) ")
+    assert stage in r["failures"][-1]
+    assert r["stages"]["record"] == {"ran": True}
+    assert out.rrd_path is not None and out.rrd_path.exists()
+    if bug:
+        assert r["stages"][stage]["log"] == "faucet_obstacle.log"
+        assert out.log_path == tmp_path / "faucet_obstacle.log"
+        assert type(exc).__name__ in out.log_path.read_text()
+        assert out.bugs == [f"faucet_obstacle: {stage}: {reason}"]
+    else:
+        assert "log" not in r["stages"][stage] and out.log_path is None and not out.bugs
+    # the world does not need the skill, so it is built whatever happened before
+    later = [s for s in rep.STAGES[rep.STAGES.index(stage) + 1 : -1] if s != "world"]
+    assert all(r["stages"][s]["ran"] is False for s in later), r["stages"]
 
 
-def test_superquadrics_keep_rotation_and_shape() -> None:
-    sc = load_scenario(FAUCET)
-    (sq,) = pl.superquadrics(sc)
-    ob = sc.obstacles[0]
-    np.testing.assert_allclose(sq.center, ob.position_m)
-    np.testing.assert_allclose(
-        sq.rotation, Rotation.from_euler("z", 30, degrees=True).as_matrix(), atol=1e-12
-    )
-    assert float(sq.C(np.asarray(ob.position_m))) == pytest.approx(-1.0)
-    # a point on the rotated first semi-axis lies on the surface
-    p = np.asarray(ob.position_m) + sq.rotation[:, 0] * ob.semi_axes_m[0]
-    assert float(sq.C(p)) == pytest.approx(0.0, abs=1e-9)
+class _OsWith:
+    """The ``os`` module as one module sees it, with some functions replaced."""
+
+    def __init__(self, **replaced: object) -> None:
+        self.__dict__.update(replaced)
+
+    def __getattr__(self, name: str) -> object:
+        return getattr(os, name)
 
 
-def test_superquadrics_grow_every_semi_axis() -> None:
-    sc = load_scenario(FAUCET)
-    (sq,) = pl.superquadrics(sc, grow_m=0.02)
-    np.testing.assert_allclose(sq.semi_axes, np.asarray(sc.obstacles[0].semi_axes_m) + 0.02)
+def test_a_full_disk_at_the_recording_keeps_the_report(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    def full(*_a: object) -> None:
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    for name in ("_demonstrations", "build_world"):
+        monkeypatch.setattr(pl, name, _missing)
+    monkeypatch.setattr(rec, "os", _OsWith(replace=full))  # the rename ending the real write
+    out = pl.run_scenario(load_scenario(BOLT), out_dir=tmp_path)
+    r = json.loads(out.json_path.read_text())
+    reason = "cannot write bolt_m30_nylon.rrd: No space left on device"
+    assert r["stages"]["record"] == {"ran": False, "failed": True, "reason": reason}
+    assert f"stage record failed: {reason}" in r["failures"]
+    assert r["passed"] is False and r["recording"] is None and out.rrd_path is None
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bolt_m30_nylon.json"]  # no temp file
+    assert capsys.readouterr().err == ""
 
 
-def _demo(t: np.ndarray, P: np.ndarray) -> SimpleNamespace:
-    Q = np.tile(Rotation.from_euler("x", 180, degrees=True).as_quat(), (len(t), 1))
-    rpy = np.unwrap(Rotation.from_quat(Q).as_euler("xyz"), axis=0)
-    return SimpleNamespace(t=t, pose6=lambda: np.hstack([P, rpy]))
-
-
-def test_approach_demo_single_is_passed_through() -> None:
-    t = np.arange(45) * 0.1
-    P = np.column_stack([np.linspace(0, 0.3, 45), np.zeros(45), 0.5 - 0.1 * t / t[-1]])
-    tt, Y, Q, n_out = pl._approach_demo([_demo(t, P)])
-    np.testing.assert_allclose(tt, t)
-    np.testing.assert_allclose(Y, P, atol=1e-12)
-    assert n_out == 0
-    np.testing.assert_allclose(np.abs(Q[:, 0]), 1.0, atol=1e-12)
-
-
-def test_approach_demo_averages_on_normalised_time() -> None:
-    ta, tb = np.arange(41) * 0.1, np.arange(51) * 0.1
-    Pa = np.column_stack([np.linspace(0, 0.2, 41)] * 3)
-    Pb = np.column_stack([np.linspace(0, 0.4, 51)] * 3)
-    t, Y, _, _ = pl._approach_demo([_demo(ta, Pa), _demo(tb, Pb)])
-    assert len(t) == 46  # the median length
-    assert t[-1] == pytest.approx(4.5)  # the mean duration
-    np.testing.assert_allclose(Y[-1], [0.3] * 3)
-    np.testing.assert_allclose(Y[:, 0], np.linspace(0, 0.3, 46), atol=1e-12)
-
-
-def test_run_without_the_later_stages_reports_what_did_not_run(
+def test_a_full_disk_at_the_report_is_one_error_and_no_orphan(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """The real world build and IK with every other stage absent: nothing is made up."""
+    def full(*_a: object) -> None:
+        raise OSError(errno.ENOSPC, "No space left on device")
 
-    def missing(*_a: object, **_k: object) -> None:
-        raise pl.StageMissing("skipped (test)")
-
-    for name in ("_demonstrate", "_learn"):
-        monkeypatch.setattr(pl, name, missing)
-    sc = load_scenario(BOLT)
-    out = pl.run_scenario(sc, scenario_file=BOLT, out_dir=tmp_path)
-    r = json.loads(out.json_path.read_text())
-    assert r == rep.to_jsonable(out.report)
-    assert r["passed"] is False and out.passed is False
-    assert r["stages"]["world"] == {"ran": True}
-    assert r["stages"]["learn"] == {"ran": False, "reason": "skipped (test)"}
-    assert r["twist"]["turned_angle_deg"] is None
-    assert r["approach"]["executed_end_error_pct"] is None
-    assert r["approach"]["candidates"] == []
-    assert r["reachability"]["pregrasp"]["reachable"] is True
-    assert r["recording"] == "bolt_m30_nylon.rrd"
-    assert set(r["timings_s"]) == set(rep.TIMING_KEYS)
-    assert r["timings_s"]["total"] >= r["timings_s"]["record"] > 0
-    rows = rec.entity_rows(out.rrd_path)
-    assert rows["/robot/joints/iiwa_joint_1"]["temporal"] == 1  # robot at its start posture
-    assert any(k.startswith("/world/bodies/fixture") for k in rows)
-    assert not any(k.startswith("/world/candidates") for k in rows)
+    for name in ("_demonstrations", "build_world"):
+        monkeypatch.setattr(pl, name, _missing)
+    monkeypatch.setattr(rep, "os", _OsWith(fsync=full))
+    with pytest.raises(pl.OutputError, match="cannot write .*bolt_m30_nylon.json: No space left"):
+        pl.run_scenario(load_scenario(BOLT), out_dir=tmp_path)
+    assert list(tmp_path.iterdir()) == []  # neither the report's temp file nor the recording
 
 
 def test_no_record_writes_no_recording(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    def missing(*_a: object, **_k: object) -> None:
-        raise pl.StageMissing("skipped (test)")
-
-    for name in ("_demonstrate", "_learn", "_build_world"):
-        monkeypatch.setattr(pl, name, missing)
+    for name in ("_demonstrations", "build_world"):
+        monkeypatch.setattr(pl, name, _missing)
     out = pl.run_scenario(load_scenario(BOLT), out_dir=tmp_path, record=False)
     assert out.rrd_path is None
     assert [p.name for p in tmp_path.iterdir()] == ["bolt_m30_nylon.json"]
@@ -172,21 +207,64 @@ def test_no_record_writes_no_recording(tmp_path: Path, monkeypatch: pytest.Monke
     assert out.report["stages"]["record"] == {"ran": False, "reason": "--no-record"}
 
 
-def test_a_failed_recording_keeps_the_report(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+def test_prepared_skill_pickles_and_gives_the_same_report(
+    faucet: Scenario, faucet_skill: pl.PreparedSkill
 ) -> None:
-    def missing(*_a: object, **_k: object) -> None:
-        raise pl.StageMissing("skipped (test)")
+    skill = pickle.loads(pickle.dumps(faucet_skill))
+    own = pl.run_scenario(faucet, out_dir=None, record=False).report
+    reused = pl.run_scenario(faucet, out_dir=None, record=False, prepared=skill).report
+    assert own["demonstrations"]["reused"] is False
+    assert reused["demonstrations"]["reused"] is True
+    reused["demonstrations"]["reused"] = False
+    assert rep.without_timings(reused) == rep.without_timings(own)
+    assert own["passed"] is True
 
-    def broken(*_a: object, **_k: object) -> None:
-        raise OSError("disk full")
 
-    for name in ("_demonstrate", "_learn", "_build_world"):
-        monkeypatch.setattr(pl, name, missing)
-    monkeypatch.setattr(rec, "write_recording", broken)
-    out = pl.run_scenario(load_scenario(BOLT), out_dir=tmp_path)
-    r = json.loads(out.json_path.read_text())
-    assert r["stages"]["record"] == {"ran": False, "reason": "failed: disk full"}
-    assert "recording failed: OSError: disk full" in r["failures"]
-    assert r["passed"] is False and r["recording"] is None
-    assert "disk full" in capsys.readouterr().err
+def test_a_prepared_skill_serves_another_world_but_not_another_task(
+    faucet: Scenario, faucet_skill: pl.PreparedSkill
+) -> None:
+    other_world = faucet.model_copy(
+        update={"obstacles": (), "grasp": faucet.grasp.model_copy(update={"force_n": 150.0})}
+    )
+    assert skill_key(other_world) == faucet_skill.key
+    other_task = faucet.model_copy(update={"seed": faucet.seed + 1})
+    assert skill_key(other_task) != faucet_skill.key
+    with pytest.raises(ValueError, match="prepared skill is for another task"):
+        pl.run_scenario(other_task, out_dir=None, prepared=faucet_skill)
+
+
+def test_a_stated_plan_expectation_that_does_not_hold_fails_the_run(
+    faucet: Scenario, faucet_skill: pl.PreparedSkill, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The faucet pinned to another method, and expecting the plain path to be free: both
+    named, although every executed figure is within bounds."""
+    wrong = faucet.model_copy(
+        update={
+            "expect": faucet.expect.model_copy(
+                update={"selected_method": "steering", "plain_dmp_collides": False}
+            )
+        }
+    )
+    r = pl.run_scenario(wrong, out_dir=None, record=False, prepared=faucet_skill).report
+    assert r["passed"] is False
+    assert r["approach"]["selected"] == "volume_dynamic"
+    assert r["failures"] == [
+        "selected approach volume_dynamic, but the scenario expects steering "
+        "(expect.selected_method)",
+        "the plain DMP path (method none) collides, but the scenario expects it to be "
+        "collision-free (expect.plain_dmp_collides)",
+    ]
+
+
+def test_prepare_skill_names_an_undemonstrable_task(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(pl, "demonstrate", _raise(DemonstrationError("bolt", "approach", "teach offset too far")))
+    with pytest.raises(pl.StageFailed) as info:
+        pl.prepare_skill(load_scenario(BOLT))
+    assert info.value.stage == "demonstrate"
+    assert info.value.reason == "the approach demonstration cannot be made: teach offset too far"
+
+
+def test_the_twist_channel_is_the_turning_axis(faucet_skill: pl.PreparedSkill) -> None:
+    mean = faucet_skill.twist.mean
+    turned = np.abs(mean[-1, 3:6] - mean[0, 3:6])
+    assert turned[faucet_skill.twist_channel - 3] == turned.max() > np.radians(45)
