@@ -4,7 +4,12 @@ scenario is exercised once per session in ``tests/scenarios/``. No viewer is ope
 
 from __future__ import annotations
 
+import os
 import shutil
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -162,3 +167,107 @@ def test_table_formats_missing_figures_as_dash(capsys: pytest.CaptureFixture[str
 def test_rerun_binary_is_installed() -> None:
     cmd = record.viewer_command("x.rrd")
     assert Path(cmd[0]).exists() or shutil.which(cmd[0]), cmd
+
+
+# -- lab run: failures, bugs, full disks and interrupts ---------------------------------------
+
+
+def _quick_run(monkeypatch: pytest.MonkeyPatch, **broken: object) -> None:
+    """``lab run`` in this process with the slow stages absent (the run still writes files)."""
+    from lab import pipeline as pl
+
+    def missing(*_a: object, **_k: object) -> None:
+        raise pl.StageMissing("skipped (test)")
+
+    for name in ("_demonstrations", "build_world"):
+        monkeypatch.setattr(pl, name, missing)
+    for name, fn in broken.items():
+        monkeypatch.setattr(pl, name, fn)
+
+
+def test_a_bug_in_a_stage_is_one_line_and_a_log(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    def broken(*_a: object, **_k: object) -> None:
+        raise ZeroDivisionError("division by zero")
+
+    _quick_run(monkeypatch, _reachability=broken)
+    assert cli.main(["run", GOOD, "--out", str(tmp_path), "--no-record"]) == 1
+    err = capsys.readouterr().err
+    log = tmp_path / "bolt_m30_nylon.log"
+    lines = [x for x in err.splitlines() if x.startswith("bug:")]
+    assert lines == [
+        "bug: bolt_m30_nylon: check: internal error (a bug): ZeroDivisionError: division by zero"
+        f"; traceback in {log}"
+    ]
+    assert "Traceback" not in err and "Traceback" in log.read_text()
+    assert (tmp_path / "bolt_m30_nylon.json").exists()
+
+
+def test_a_full_disk_at_the_report_is_one_line_exit_1(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import errno
+
+    from lab import report as rep
+
+    def full(*_a: object) -> None:
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    _quick_run(monkeypatch)
+    monkeypatch.setattr(rep, "write_text_atomic", full)
+    assert cli.main(["run", GOOD, "--out", str(tmp_path), "--no-record"]) == 1
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    (line,) = [x for x in err.splitlines() if x.startswith("error:")]
+    assert line.endswith("bolt_m30_nylon.json: No space left on device")
+    assert list(tmp_path.iterdir()) == []
+
+
+def _children(pid: int) -> set[int]:
+    out: set[int] = set()
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        text = (task / "children").read_text().split()
+        out |= {int(x) for x in text}
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except FileNotFoundError:
+        return False
+    return stat.rsplit(")", 1)[1].split()[0] != "Z"
+
+
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_an_interrupt_stops_every_job_cleanly(tmp_path: Path, sig: int, code: int) -> None:
+    """Three scenarios, two workers: interrupted while the first two run, the third never
+    starts, no worker outlives the command, no file is left half-written."""
+    files = [SCENARIO_DIR / f"{n}.yaml" for n in ("bolt_m20_nylon", "bolt_m24_nylon", "bottle_cap")]
+    cmd = [sys.executable, "-m", "lab", "run", *map(str, files), "--jobs", "2"]
+    proc = subprocess.Popen(
+        [*cmd, "--out", str(tmp_path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    assert proc.stderr is not None
+    seen = []
+    for line in proc.stderr:  # progress lines: wait until both workers are inside a run
+        seen.append(line)
+        if sum("demonstrate done" in x for x in seen) == 2:
+            break
+    workers = _children(proc.pid)
+    assert len(workers) >= 2
+    os.kill(proc.pid, sig)
+    t0 = time.monotonic()
+    _out, err = proc.communicate(timeout=60)
+    assert time.monotonic() - t0 < 15  # promptly
+    assert proc.returncode == code, err
+    assert "Traceback" not in err
+    assert err.strip().splitlines()[-1].startswith("interrupted (")
+    assert len([x for x in err.splitlines() if x.startswith("interrupted")]) == 1
+    assert "bottle_cap" not in "".join(seen) + err  # the queued scenario never started
+    deadline = time.monotonic() + 5
+    while any(_alive(p) for p in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not [p for p in workers if _alive(p)]
+    assert [p.name for p in tmp_path.iterdir()] == []  # nothing had finished, nothing half-written

@@ -192,7 +192,7 @@ def test_a_full_disk_at_the_report_is_one_error_and_no_orphan(
     for name in ("_demonstrations", "build_world"):
         monkeypatch.setattr(pl, name, _missing)
     monkeypatch.setattr(rep, "os", _OsWith(fsync=full))
-    with pytest.raises(pl.OutputError, match="cannot write .*bolt_m30_nylon.json: No space left"):
+    with pytest.raises(pl.OutputError, match=r"cannot write .*bolt_m30_nylon\.json: No space left"):
         pl.run_scenario(load_scenario(BOLT), out_dir=tmp_path)
     assert list(tmp_path.iterdir()) == []  # neither the report's temp file nor the recording
 
@@ -257,7 +257,9 @@ def test_a_stated_plan_expectation_that_does_not_hold_fails_the_run(
 
 
 def test_prepare_skill_names_an_undemonstrable_task(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(pl, "demonstrate", _raise(DemonstrationError("bolt", "approach", "teach offset too far")))
+    monkeypatch.setattr(
+        pl, "demonstrate", _raise(DemonstrationError("bolt", "approach", "teach offset too far"))
+    )
     with pytest.raises(pl.StageFailed) as info:
         pl.prepare_skill(load_scenario(BOLT))
     assert info.value.stage == "demonstrate"

@@ -155,16 +155,49 @@ def test_report_holds_no_absolute_path_or_clock(scenario, tmp_path: Path) -> Non
     r = rep.skeleton(scenario)
     r["provenance"] = rep.provenance(scenario, SCENARIO.resolve())
     text = rep.dumps(r)
-    assert str(Path.home()) not in text or str(Path.home()) == "/"
+    if str(Path.home()) != "/":
+        assert str(Path.home()) not in text
     assert os.fspath(SCENARIO.resolve().parent) not in text
 
 
-def test_merge_is_recursive_and_copies() -> None:
-    base = {"a": {"b": 1, "c": [1]}, "d": 2}
-    out = rep.merge(base, {"a": {"b": 5}})
-    assert out == {"a": {"b": 5, "c": [1]}, "d": 2}
-    out["a"]["c"].append(2)
-    assert base["a"]["c"] == [1]
+def _all_ran(r: dict) -> None:
+    for s in rep.STAGES:
+        r["stages"][s] = {"ran": True}
+
+
+def test_an_unjudged_run_is_not_a_pass(scenario) -> None:
+    r = rep.skeleton(scenario)
+    _all_ran(r)
+    r["stages"]["verdict"] = {"ran": False, "reason": "x"}
+    r["stages"]["execute"] = {"ran": False, "reason": "x"}
+    rep.finish(r, [])
+    assert r["passed"] is False
+    assert r["failures"] == ["not judged: stage(s) execute, verdict did not run, so no verdict"]
+    rep.finish(r, ["stage record failed: disk full"])  # finishing again repeats nothing
+    assert r["failures"] == [
+        "stage record failed: disk full",
+        "not judged: stage(s) execute, verdict did not run, so no verdict",
+    ]
+
+
+def test_a_judged_run_passes_only_without_failures(scenario) -> None:
+    r = rep.skeleton(scenario)
+    _all_ran(r)
+    rep.finish(r, [])
+    assert r["passed"] is True and r["failures"] == []
+    rep.finish(r, ["slip 3 deg > 2 deg allowed"])
+    assert r["passed"] is False and r["failures"] == ["slip 3 deg > 2 deg allowed"]
+
+
+def test_timings_have_every_key(scenario) -> None:
+    r = rep.skeleton(scenario)
+    rep.fill_timings(r, {"total": 2.0, "learn": 1.0, "world": 0.5, "execute_phases": {"a": 1}})
+    assert r["timings_s"] == {
+        **dict.fromkeys(rep.TIMING_KEYS, 0.0),
+        "total": 2.0,
+        "learn": 1.0,
+        "execute_phases": {"a": 1},
+    }
 
 
 def test_without_timings_ignores_only_timings(scenario) -> None:

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from types import SimpleNamespace
 
 import pytest
 
 from lab.exec.figures import ExecutionFigures
 from lab.paths import SCENARIO_DIR
 from lab.scenario import Scenario, load_scenario
-from lab.verdict import judge
+from lab.verdict import judge, judge_plan
 
 LIMIT_TORQUE = (176.0, 176.0, 110.0, 110.0, 110.0, 40.0, 40.0)
 LIMIT_SPEED = (98.0, 98.0, 100.0, 130.0, 140.0, 180.0, 180.0)
@@ -153,3 +154,43 @@ def test_clearance_is_not_judged_without_obstacles() -> None:
         clearance_by_obstacle_m={},
     )
     assert judge(bolt, figures).passed
+
+
+def _plan(
+    method: str | None, plain_free: bool
+) -> tuple[dict[str, SimpleNamespace], SimpleNamespace]:
+    checks = {"none": SimpleNamespace(collision_free=plain_free)}
+    return checks, SimpleNamespace(method=method)
+
+
+def _expecting(sc: Scenario, **expect: object) -> Scenario:
+    return sc.model_copy(update={"expect": sc.expect.model_copy(update=expect)})
+
+
+def test_stated_plan_expectations_that_hold_pass(faucet: Scenario) -> None:
+    assert faucet.expect.selected_method == "volume_dynamic"
+    assert faucet.expect.plain_dmp_collides is True
+    assert judge_plan(faucet, *_plan("volume_dynamic", plain_free=False)) == []
+
+
+def test_another_selected_method_fails(faucet: Scenario) -> None:
+    assert judge_plan(faucet, *_plan("steering", plain_free=False)) == [
+        "selected approach steering, but the scenario expects volume_dynamic "
+        "(expect.selected_method)"
+    ]
+    (fail,) = judge_plan(faucet, *_plan(None, plain_free=False))
+    assert fail.startswith("selected approach none (nothing feasible), but")
+
+
+@pytest.mark.parametrize("expected", [True, False])
+def test_the_plain_path_must_do_what_is_stated(faucet: Scenario, expected: bool) -> None:
+    sc = _expecting(faucet, plain_dmp_collides=expected, selected_method=None)
+    (fail,) = judge_plan(sc, *_plan("volume_dynamic", plain_free=expected))
+    assert fail.endswith("(expect.plain_dmp_collides)")
+    assert ("collides, but" in fail) is (not expected)
+    assert judge_plan(sc, *_plan("volume_dynamic", plain_free=not expected)) == []
+
+
+def test_unstated_plan_expectations_are_not_judged(faucet: Scenario) -> None:
+    sc = _expecting(faucet, plain_dmp_collides=None, selected_method=None)
+    assert judge_plan(sc, *_plan("steering", plain_free=True)) == []
