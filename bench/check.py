@@ -26,9 +26,9 @@ from scipy.spatial.transform import Rotation
 from threadpoolctl import threadpool_limits
 
 from lab.learn.approach import plan_candidates
+from lab.learn.demos import superquadrics
 from lab.learn.dmp import DMP
 from lab.paths import SCENARIO_DIR
-from lab.pipeline import superquadrics
 from lab.scenario import Scenario, load_scenario
 from lab.sim.ik import IKSolver
 

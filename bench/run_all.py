@@ -110,6 +110,28 @@ def _rtf(report: dict[str, Any]) -> float | None:
     return ex["sim_time_s"] / stepping
 
 
+def _scenario_figures(run: dict[str, Any], pair: dict[str, Any]) -> dict[str, Any]:
+    """One scenario's measurements: its stages, its physics and its recording overhead."""
+    r = run["report"]
+    ex = r.get("execution") or {}
+    return {
+        "passed": r["passed"],
+        "wall_s": run["wall_s"],
+        "stages_s": {k: v for k, v in r["timings_s"].items() if k != "execute_phases"},
+        "execute_phases_s": r["timings_s"].get("execute_phases"),
+        "sim_time_s": ex.get("sim_time_s"),
+        "physics_steps": sum((ex.get("steps") or {}).values()) or None,
+        "real_time_factor": _rtf(r),
+        "recording": {
+            **pair,
+            "overhead": (pair["with_s"] - pair["without_s"]) / pair["without_s"],
+            "record_vs_execute": pair["record_stage_s"] / pair["execute_stage_s"]
+            if pair["execute_stage_s"] > 0
+            else None,
+        },
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
@@ -132,24 +154,7 @@ def main(argv: list[str] | None = None) -> int:
         with ProcessPoolExecutor(args.jobs, mp_context=ctx, initializer=_init_warm) as pool:
             pairs = list(pool.map(_pair, files, [f"{tmp}/pair/{i}" for i in range(len(files))]))
     for run, pair in zip(runs, pairs, strict=True):
-        r = run["report"]
-        ex = r.get("execution") or {}
-        result["scenarios"][r["scenario"]] = {
-            "passed": r["passed"],
-            "wall_s": run["wall_s"],
-            "stages_s": {k: v for k, v in r["timings_s"].items() if k != "execute_phases"},
-            "execute_phases_s": r["timings_s"].get("execute_phases"),
-            "sim_time_s": ex.get("sim_time_s"),
-            "physics_steps": sum((ex.get("steps") or {}).values()) or None,
-            "real_time_factor": _rtf(r),
-            "recording": {
-                **pair,
-                "overhead": (pair["with_s"] - pair["without_s"]) / pair["without_s"],
-                "record_vs_execute": pair["record_stage_s"] / pair["execute_stage_s"]
-                if pair["execute_stage_s"] > 0
-                else None,
-            },
-        }
+        result["scenarios"][run["report"]["scenario"]] = _scenario_figures(run, pair)
     sc = result["scenarios"].values()
     with_s = sum(s["recording"]["with_s"] for s in sc)
     without_s = sum(s["recording"]["without_s"] for s in sc)

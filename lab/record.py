@@ -336,6 +336,7 @@ def _band_ellipsoids(band: GMRBand, every: int) -> tuple[np.ndarray, np.ndarray,
 
 
 def _log_learning(rec: rr.RecordingStream, data: RecordingData) -> None:
+    """Demonstrations, the GMR skill, the candidates and the twist profile."""
     if data.demos_approach:
         rec.log(
             "world/demos/approach/raw",
@@ -378,14 +379,18 @@ def _log_learning(rec: rr.RecordingStream, data: RecordingData) -> None:
             ),
             static=True,
         )
-    p = data.profile
-    if p is None:
-        return
+    if data.profile is not None:
+        _log_profile(rec, data.profile)
 
-    def up(xy: np.ndarray) -> np.ndarray:
-        xy = np.asarray(xy, dtype=float)
-        return np.column_stack([xy[:, 0], -xy[:, 1]])  # 2-D views point y down
 
+def _up(xy: np.ndarray) -> np.ndarray:
+    xy = np.asarray(xy, dtype=float)
+    return np.column_stack([xy[:, 0], -xy[:, 1]])  # 2-D views point y down
+
+
+def _log_profile(rec: rr.RecordingStream, p: Profile) -> None:
+    """The twist's turned angle against progress: demonstrations, aligned, mean, GMR band."""
+    up = _up
     if p.raw:
         strips = [up(s) for s in p.raw]
         rec.log("plots/twist/raw", rr.LineStrips2D(strips, colors=(170, 170, 170)), static=True)

@@ -149,6 +149,12 @@ def test_every_stage_failure_ends_in_a_report(
         assert out.bugs == [f"faucet_obstacle: {stage}: {reason}"]
     else:
         assert "log" not in r["stages"][stage] and out.log_path is None and not out.bugs
+    if stage == "execute":  # the recording up to that point: planned, not executed
+        rows = rec.entity_rows(out.rrd_path)
+        assert rows["/robot/joints/iiwa_joint_1"]["temporal"] == 1  # standing at the start
+        assert any(k.startswith("/world/bodies/") for k in rows)
+        assert all(rows[f"/world/candidates/{m}"]["static"] == 1 for m in rep.METHODS)
+        assert "/world/tcp/point" not in rows
     # the world does not need the skill, so it is built whatever happened before
     later = [s for s in rep.STAGES[rep.STAGES.index(stage) + 1 : -1] if s != "world"]
     assert all(r["stages"][s]["ran"] is False for s in later), r["stages"]

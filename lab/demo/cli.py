@@ -5,6 +5,8 @@ Wired into ``lab/cli.py`` by the runner; kept here so the demo stage owns its co
 
 from __future__ import annotations
 
+import errno
+import os
 import sys
 import time
 from pathlib import Path
@@ -13,6 +15,13 @@ from lab.demo.demonstrator import DemonstrationError, demonstrate
 from lab.demo.files import DemoFileError, Fmt, save_demos
 from lab.rng import demo_rng
 from lab.scenario import ScenarioError, load_scenario
+
+
+def _check_writable(out: Path) -> None:
+    """Create ``out`` if needed; raise OSError when demonstrations could not be written there."""
+    out.mkdir(parents=True, exist_ok=True)
+    if not os.access(out, os.W_OK):
+        raise PermissionError(errno.EACCES, "the directory is not writable", str(out))
 
 
 def write_demos_command(
@@ -25,6 +34,7 @@ def write_demos_command(
     """
     try:
         sc = load_scenario(scenario_path, seed=seed)
+        _check_writable(Path(out_dir))  # before minutes of demonstrating, not after
         t0 = time.perf_counter()
         # The run's own demonstrator stream, so ``lab run --demos DIR`` reproduces ``lab run``.
         demos = demonstrate(sc, demo_rng(sc))

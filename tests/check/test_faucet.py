@@ -89,7 +89,7 @@ def test_fields_that_keep_the_tcp_outside_still_let_the_gripper_hit(faucet_check
 @pytest.fixture(scope="module")
 def planned_checks(faucet, ik):
     """The pipeline's planning: obstacles grown by ``learner.obstacle_inflation_m``."""
-    from lab.pipeline import superquadrics
+    from lab.learn.demos import superquadrics
 
     sc = faucet
     T0, Tg = sc.T_base_start(), sc.T_base_pregrasp()

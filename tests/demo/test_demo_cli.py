@@ -9,7 +9,7 @@ from lab.demo.cli import write_demos_command
 from lab.demo.demonstrator import demonstrate
 from lab.demo.files import load_demos
 from lab.paths import SCENARIO_DIR
-from lab.pipeline import demo_rng
+from lab.rng import demo_rng
 from lab.scenario import load_scenario
 
 

@@ -10,7 +10,7 @@ import pytest
 from lab.demo.demonstrator import demonstrate
 from lab.learn.preprocess import remove_spikes
 from lab.paths import SCENARIO_DIR
-from lab.pipeline import demo_rng
+from lab.rng import demo_rng
 from lab.scenario import load_scenario
 
 from .conftest import min_jerk
