@@ -165,6 +165,13 @@ def _guarded_job(job: _Job) -> _JobResult:
         )
 
 
+def _crashed(job: _Job, exitcode: int | None) -> _JobResult:
+    """The result of a job whose worker process died (a crash in native code: a bug)."""
+    return _JobResult(
+        None, error=f"bug: {job.file.name}: the worker process died (exit code {exitcode})"
+    )
+
+
 #: Where progress events go in this process (the display, or None in a worker: the queue).
 _DISPLAY: Any = None
 
@@ -184,7 +191,7 @@ def _run_all(jobs: list[_Job], names: list[str], n_jobs: int) -> list[_JobResult
 
     with RunProgress(names) as progress:
         if n_jobs > 1:
-            return run_jobs(_guarded_job, jobs, n_jobs, on_event=progress)
+            return run_jobs(_guarded_job, jobs, n_jobs, on_event=progress, on_crash=_crashed)
         _DISPLAY = progress
         try:
             return [_guarded_job(job) for job in jobs]

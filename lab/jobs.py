@@ -18,6 +18,7 @@ import multiprocessing as mp
 import queue
 import signal
 from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass, field
 from types import FrameType
 from typing import Any
 
@@ -78,69 +79,94 @@ def _worker(tasks: Any, results: Any, events: Any, fn: Callable[[Any], Any]) -> 
         results.cancel_join_thread()
 
 
+@dataclass
+class _Pool:
+    """The worker processes, one inbox each, and the queues they answer on."""
+
+    fn: Callable[[Any], Any]
+    ctx: Any = field(default_factory=lambda: mp.get_context("spawn"))
+    workers: list[Any] = field(default_factory=list)
+    inboxes: list[Any] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.results, self.events = self.ctx.Queue(), self.ctx.Queue()
+
+    def start(self, slot: int | None = None) -> int:
+        """Start a worker (in ``slot``, replacing a dead one, or a new slot); returns the slot."""
+        inbox = self.ctx.Queue()
+        w = self.ctx.Process(
+            target=_worker, args=(inbox, self.results, self.events, self.fn), daemon=True
+        )
+        with _signals_ignored():  # a child inherits "ignored" across exec: no Ctrl-C in its boot
+            w.start()
+        if slot is None:
+            self.workers.append(w)
+            self.inboxes.append(inbox)
+            return len(self.workers) - 1
+        self.workers[slot], self.inboxes[slot] = w, inbox
+        return slot
+
+
 def run_jobs(
     fn: Callable[[Any], Any],
     tasks: Sequence[Any],
     n_jobs: int,
     on_event: Callable[..., None] | None = None,
+    on_crash: Callable[[Any, int | None], Any] | None = None,
 ) -> list[Any]:
     """``[fn(t) for t in tasks]`` in ``n_jobs`` spawned processes (``fn`` must not raise).
 
-    An interrupt in the parent (KeyboardInterrupt, :class:`Interrupted`) propagates after
-    every worker has been stopped and has exited; jobs not yet started never start.
+    A worker that dies inside a task (a crash in native code) gives that task the result
+    ``on_crash(task, exitcode)`` (default None) and is replaced. An interrupt in the parent
+    (KeyboardInterrupt, :class:`Interrupted`) propagates after every worker has been stopped
+    and has exited; tasks not yet started never start.
     """
-    ctx = mp.get_context("spawn")
-    results, events = ctx.Queue(), ctx.Queue()
-    inboxes = [ctx.Queue() for _ in range(n_jobs)]
-    workers = [
-        ctx.Process(target=_worker, args=(inbox, results, events, fn), daemon=True)
-        for inbox in inboxes
-    ]
+    pool = _Pool(fn)
     out: list[Any] = [None] * len(tasks)
     try:
-        with _signals_ignored():  # a child inherits "ignored" across exec: no Ctrl-C in its boot
-            for w in workers:
-                w.start()
-        _dispatch(tasks, inboxes, workers, results, events, out, on_event)
-        for inbox in inboxes:
+        for _ in range(n_jobs):
+            pool.start()
+        _dispatch(pool, tasks, out, on_event, on_crash or (lambda _t, _c: None))
+        for inbox in pool.inboxes:
             inbox.put(None)
-        for w in workers:
+        for w in pool.workers:
             w.join()
     finally:
-        _stop(workers)
+        _stop(pool.workers)
     return out
 
 
 def _dispatch(
+    pool: _Pool,
     tasks: Sequence[Any],
-    inboxes: list[Any],
-    workers: list[Any],
-    results: Any,
-    events: Any,
     out: list[Any],
     on_event: Callable[..., None] | None,
+    on_crash: Callable[[Any, int | None], Any],
 ) -> None:
     """Give each idle worker the next task until every task has a result."""
-    idle = list(range(len(inboxes)))
-    busy: dict[int, int] = {}  # task index -> worker
+    idle = list(range(len(pool.workers)))
+    busy: dict[int, int] = {}  # task index -> worker slot
     next_task = 0
     while next_task < len(tasks) or busy:
         while idle and next_task < len(tasks):
-            w = idle.pop(0)
-            inboxes[w].put((next_task, tasks[next_task]))
-            busy[next_task] = w
+            slot = idle.pop(0)
+            pool.inboxes[slot].put((next_task, tasks[next_task]))
+            busy[next_task] = slot
             next_task += 1
-        _drain(events, on_event)
+        _drain(pool.events, on_event)
         try:
-            index, result = results.get(timeout=0.1)
+            index, result = pool.results.get(timeout=0.1)
         except queue.Empty:
-            dead = [i for i, w in busy.items() if not workers[w].is_alive()]
-            if dead:
-                raise RuntimeError(f"a worker process died running job {dead[0]}") from None
+            for index, slot in list(busy.items()):
+                if not pool.workers[slot].is_alive():
+                    out[index] = on_crash(tasks[index], pool.workers[slot].exitcode)
+                    del busy[index]
+                    idle.append(pool.start(slot))
             continue
         out[index] = result
-        idle.append(busy.pop(index))
-    _drain(events, on_event)
+        if index in busy:  # else its worker died just after answering, and was replaced
+            idle.append(busy.pop(index))
+    _drain(pool.events, on_event)
 
 
 def _drain(events: Any, on_event: Callable[..., None] | None) -> None:

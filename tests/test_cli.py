@@ -271,3 +271,42 @@ def test_an_interrupt_stops_every_job_cleanly(tmp_path: Path, sig: int, code: in
         time.sleep(0.1)
     assert not [p for p in workers if _alive(p)]
     assert [p.name for p in tmp_path.iterdir()] == []  # nothing had finished, nothing half-written
+
+
+def test_a_bug_outside_the_stages_is_one_line_and_a_log(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from lab import report as rep
+
+    def broken(*_a: object, **_k: object) -> None:
+        raise AttributeError("no attribute 'sha'")
+
+    monkeypatch.setattr(rep, "provenance", broken)
+    assert cli.main(["run", GOOD, "--out", str(tmp_path), "--no-record"]) == 1
+    err = capsys.readouterr().err
+    log = tmp_path / "bolt_m30_nylon.log"
+    assert "Traceback" not in err
+    assert err.splitlines()[-1] == (
+        "bug: bolt_m30_nylon.yaml: internal error: AttributeError: no attribute 'sha'; "
+        f"traceback in {log}"
+    )
+    assert "AttributeError" in log.read_text()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bolt_m30_nylon.log"]
+
+
+def test_sigterm_to_a_single_job_run_is_clean(tmp_path: Path) -> None:
+    cmd = [sys.executable, "-m", "lab", "run", GOOD, "--out", str(tmp_path)]
+    env = {**os.environ, "TMPDIR": str(tmp_path / "tmp")}
+    (tmp_path / "tmp").mkdir()
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True, env=env)
+    assert proc.stderr is not None
+    for line in proc.stderr:
+        if "world done" in line:  # inside the physics, with the world's temp folder in use
+            break
+    proc.send_signal(signal.SIGTERM)
+    err = proc.stderr.read()
+    assert proc.wait(timeout=30) == 143
+    assert "Traceback" not in err
+    assert err.strip().splitlines() == ["interrupted (SIGTERM): stopped; finished results are kept"]
+    assert [p.name for p in tmp_path.iterdir()] == ["tmp"]
+    assert list((tmp_path / "tmp").iterdir()) == []  # the world's temp folder went with it

@@ -7,6 +7,7 @@ import errno
 import json
 import os
 import pickle
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -132,7 +133,11 @@ def test_every_stage_failure_ends_in_a_report(
     if stage in ("check", "execute", "verdict"):
         monkeypatch.setattr(pl, "_execute", _raise(exc) if stage == "execute" else _missing)
     prepared = faucet_skill if stage not in ("demonstrate", "learn") else None
-    out = pl.run_scenario(faucet, out_dir=tmp_path, prepared=prepared)
+    scratch = tmp_path / "scratch"
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))  # where the world keeps its files
+    out = pl.run_scenario(faucet, out_dir=tmp_path / "out", prepared=prepared)
+    assert list(scratch.iterdir()) == []  # no temp folder outlives the run
     r = json.loads(out.json_path.read_text())
     assert r == out.report and r["passed"] is False
     assert r["stages"][stage]["failed"] is True
@@ -144,7 +149,7 @@ def test_every_stage_failure_ends_in_a_report(
     assert out.rrd_path is not None and out.rrd_path.exists()
     if bug:
         assert r["stages"][stage]["log"] == "faucet_obstacle.log"
-        assert out.log_path == tmp_path / "faucet_obstacle.log"
+        assert out.log_path == tmp_path / "out" / "faucet_obstacle.log"
         assert type(exc).__name__ in out.log_path.read_text()
         assert out.bugs == [f"faucet_obstacle: {stage}: {reason}"]
     else:
