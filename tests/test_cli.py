@@ -4,6 +4,7 @@ scenario is exercised once per session in ``tests/scenarios/``. No viewer is ope
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import signal
@@ -310,3 +311,32 @@ def test_sigterm_to_a_single_job_run_is_clean(tmp_path: Path) -> None:
     assert err.strip().splitlines() == ["interrupted (SIGTERM): stopped; finished results are kept"]
     assert [p.name for p in tmp_path.iterdir()] == ["tmp"]
     assert list((tmp_path / "tmp").iterdir()) == []  # the world's temp folder went with it
+
+
+def test_an_interrupt_keeps_the_finished_reports(tmp_path: Path) -> None:
+    """SIGTERM after the first of three scenarios finished: its report stays, whole, and the
+    rest leave nothing behind."""
+    files = [
+        SCENARIO_DIR / f"{n}.yaml" for n in ("faucet_obstacle", "bolt_m24_nylon", "bottle_cap")
+    ]
+    cmd = [sys.executable, "-m", "lab", "run", *map(str, files), "--jobs", "2", "--no-record"]
+    proc = subprocess.Popen(
+        [*cmd, "--out", str(tmp_path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    assert proc.stderr is not None
+    finished = ""
+    for line in proc.stderr:
+        if "record" in line or "verdict done" in line:
+            finished = line.split("]")[0].lstrip("[")
+            break
+    deadline = time.monotonic() + 30
+    while not list(tmp_path.glob("*.json")) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGTERM)
+    _out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143, err
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert f"{finished}.json" in names
+    assert all(n.endswith(".json") for n in names), names  # no temp file, no orphan
+    for n in names:
+        assert json.loads((tmp_path / n).read_text())["scenario"] == n[:-5]
