@@ -370,9 +370,9 @@ def _skill_stages(
             raise StageMissing("no demonstrations (the demonstrate stage did not run)")
         skill = prepared or _learn_skill(sc, *demo_set, rngs["learn"])
         results.skill, results.reused = skill, prepared is not None
+        rep.fill_skill(report, skill)
         results.plan = _plan(sc, skill)
         rep.fill_plan(report, results.plan)
-        rep.fill_skill(report, skill)
 
 
 def _world_stages(results: RunResults, report: dict[str, Any], stages: _Stages, gui: bool) -> None:
