@@ -248,7 +248,11 @@ def test_an_interrupt_stops_every_job_cleanly(tmp_path: Path, sig: int, code: in
     files = [SCENARIO_DIR / f"{n}.yaml" for n in ("bolt_m20_nylon", "bolt_m24_nylon", "bottle_cap")]
     cmd = [sys.executable, "-m", "lab", "run", *map(str, files), "--jobs", "2"]
     proc = subprocess.Popen(
-        [*cmd, "--out", str(tmp_path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        [*cmd, "--out", str(tmp_path)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,  # its own process group, as a shell gives a command
     )
     assert proc.stderr is not None
     seen = []
@@ -258,7 +262,10 @@ def test_an_interrupt_stops_every_job_cleanly(tmp_path: Path, sig: int, code: in
             break
     workers = _children(proc.pid)
     assert len(workers) >= 2
-    os.kill(proc.pid, sig)
+    if sig == signal.SIGINT:
+        os.killpg(proc.pid, sig)  # Ctrl-C at a terminal reaches the whole process group
+    else:
+        os.kill(proc.pid, sig)  # SIGTERM, as `kill PID` sends it, reaches the parent only
     t0 = time.monotonic()
     _out, err = proc.communicate(timeout=60)
     assert time.monotonic() - t0 < 15  # promptly
