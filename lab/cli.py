@@ -123,7 +123,7 @@ def _run_job(job: _Job) -> _JobResult:
         source = "files: " + (f"{job.demos_dir.name}/{d.name}" if d != job.demos_dir else d.name)
 
     def on_stage(name: str, stage: str, event: str) -> None:
-        emit_event((name, stage, event))
+        _emit_event((name, stage, event))
 
     outcome = run_scenario(
         scenario,
@@ -146,9 +146,7 @@ def _guarded_job(job: _Job) -> _JobResult:
 
     try:
         return _run_job(job)
-    except OutputError as exc:
-        return _JobResult(None, error=f"error: {exc}")
-    except (ScenarioError, InputError, *_demo_errors()) as exc:
+    except (OutputError, ScenarioError, InputError, *_demo_errors()) as exc:
         return _JobResult(None, error=f"error: {exc}")
     except Exception as exc:
         log = job.out / f"{job.file.stem}.log"
@@ -176,7 +174,8 @@ def _crashed(job: _Job, exitcode: int | None) -> _JobResult:
 _DISPLAY: Any = None
 
 
-def emit_event(event: tuple[str, str, str]) -> None:
+def _emit_event(event: tuple[str, str, str]) -> None:
+    """A stage event to the parent's display (over the queue from a worker, else directly)."""
     from lab.jobs import emit
 
     if not emit(event) and _DISPLAY is not None:

@@ -3,12 +3,13 @@
 Why a separate observer: the executor and the learner hand back plain arrays;
 :func:`recording_data` copies what is worth seeing from the stages' results into a
 :class:`RecordingData` and :func:`write_recording` logs it, so recording never changes what is
-simulated (STYLE.md item 13) and can be switched off (``--no-record``) without touching a stage. Everything goes through an explicit ``rr.RecordingStream`` (never the global
-one), time-varying data is sent in batches with ``send_columns`` over one ``sim_time`` timeline
-(DESIGN.md section 7: per-step logging costs ~6x the simulation), the robot URDF is logged once as
-static through Rerun's built-in loader and animated by joint transforms, and the default blueprint
-is built in code. The file is written to a temporary name in the target directory and renamed, so
-a crash never leaves a half-written ``.rrd`` under the real name.
+simulated (STYLE.md item 13) and can be switched off (``--no-record``) without touching a stage.
+Everything goes through an explicit ``rr.RecordingStream`` (never the global one), time-varying
+data is sent in batches with ``send_columns`` over one ``sim_time`` timeline (DESIGN.md section 7:
+per-step logging costs ~6x the simulation), the robot URDF is logged once as static through Rerun's
+built-in loader and animated by joint transforms, and the default blueprint is built in code. The
+file is written to a temporary name in the target directory and renamed, so a crash never leaves a
+half-written ``.rrd`` under the real name.
 
 Entity layout (all in the robot base frame, m):
 
