@@ -4,7 +4,13 @@ scenario is exercised once per session in ``tests/scenarios/``. No viewer is ope
 
 from __future__ import annotations
 
+import json
+import os
 import shutil
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -162,3 +168,182 @@ def test_table_formats_missing_figures_as_dash(capsys: pytest.CaptureFixture[str
 def test_rerun_binary_is_installed() -> None:
     cmd = record.viewer_command("x.rrd")
     assert Path(cmd[0]).exists() or shutil.which(cmd[0]), cmd
+
+
+# -- lab run: failures, bugs, full disks and interrupts ---------------------------------------
+
+
+def _quick_run(monkeypatch: pytest.MonkeyPatch, **broken: object) -> None:
+    """``lab run`` in this process with the slow stages absent (the run still writes files)."""
+    from lab import pipeline as pl
+
+    def missing(*_a: object, **_k: object) -> None:
+        raise pl.StageMissing("skipped (test)")
+
+    for name in ("_demonstrations", "build_world"):
+        monkeypatch.setattr(pl, name, missing)
+    for name, fn in broken.items():
+        monkeypatch.setattr(pl, name, fn)
+
+
+def test_a_bug_in_a_stage_is_one_line_and_a_log(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    def broken(*_a: object, **_k: object) -> None:
+        raise ZeroDivisionError("division by zero")
+
+    _quick_run(monkeypatch, _reachability=broken)
+    assert cli.main(["run", GOOD, "--out", str(tmp_path), "--no-record"]) == 1
+    err = capsys.readouterr().err
+    log = tmp_path / "bolt_m30_nylon.log"
+    lines = [x for x in err.splitlines() if x.startswith("bug:")]
+    assert lines == [
+        "bug: bolt_m30_nylon: check: internal error (a bug): ZeroDivisionError: division by zero"
+        f"; traceback in {log}"
+    ]
+    assert "Traceback" not in err and "Traceback" in log.read_text()
+    assert (tmp_path / "bolt_m30_nylon.json").exists()
+
+
+def test_a_full_disk_at_the_report_is_one_line_exit_1(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import errno
+
+    from lab import report as rep
+
+    def full(*_a: object) -> None:
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    _quick_run(monkeypatch)
+    monkeypatch.setattr(rep, "write_text_atomic", full)
+    assert cli.main(["run", GOOD, "--out", str(tmp_path), "--no-record"]) == 1
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    (line,) = [x for x in err.splitlines() if x.startswith("error:")]
+    assert line.endswith("bolt_m30_nylon.json: No space left on device")
+    assert list(tmp_path.iterdir()) == []
+
+
+def _children(pid: int) -> set[int]:
+    out: set[int] = set()
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        text = (task / "children").read_text().split()
+        out |= {int(x) for x in text}
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except FileNotFoundError:
+        return False
+    return stat.rsplit(")", 1)[1].split()[0] != "Z"
+
+
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_an_interrupt_stops_every_job_cleanly(tmp_path: Path, sig: int, code: int) -> None:
+    """Three scenarios, two workers: interrupted while the first two run, the third never
+    starts, no worker outlives the command, no file is left half-written."""
+    files = [SCENARIO_DIR / f"{n}.yaml" for n in ("bolt_m20_nylon", "bolt_m24_nylon", "bottle_cap")]
+    cmd = [sys.executable, "-m", "lab", "run", *map(str, files), "--jobs", "2"]
+    proc = subprocess.Popen(
+        [*cmd, "--out", str(tmp_path)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,  # its own process group, as a shell gives a command
+    )
+    assert proc.stderr is not None
+    seen = []
+    for line in proc.stderr:  # progress lines: wait until both workers are inside a run
+        seen.append(line)
+        if sum("demonstrate done" in x for x in seen) == 2:
+            break
+    workers = _children(proc.pid)
+    assert len(workers) >= 2
+    if sig == signal.SIGINT:
+        os.killpg(proc.pid, sig)  # Ctrl-C at a terminal reaches the whole process group
+    else:
+        os.kill(proc.pid, sig)  # SIGTERM, as `kill PID` sends it, reaches the parent only
+    t0 = time.monotonic()
+    _out, err = proc.communicate(timeout=60)
+    assert time.monotonic() - t0 < 15  # promptly
+    assert proc.returncode == code, err
+    assert "Traceback" not in err
+    assert err.strip().splitlines()[-1].startswith("interrupted (")
+    assert len([x for x in err.splitlines() if x.startswith("interrupted")]) == 1
+    assert "bottle_cap" not in "".join(seen) + err  # the queued scenario never started
+    deadline = time.monotonic() + 5
+    while any(_alive(p) for p in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not [p for p in workers if _alive(p)]
+    assert [p.name for p in tmp_path.iterdir()] == []  # nothing had finished, nothing half-written
+
+
+def test_a_bug_outside_the_stages_is_one_line_and_a_log(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from lab import report as rep
+
+    def broken(*_a: object, **_k: object) -> None:
+        raise AttributeError("no attribute 'sha'")
+
+    monkeypatch.setattr(rep, "provenance", broken)
+    assert cli.main(["run", GOOD, "--out", str(tmp_path), "--no-record"]) == 1
+    err = capsys.readouterr().err
+    log = tmp_path / "bolt_m30_nylon.log"
+    assert "Traceback" not in err
+    assert err.splitlines()[-1] == (
+        "bug: bolt_m30_nylon.yaml: internal error: AttributeError: no attribute 'sha'; "
+        f"traceback in {log}"
+    )
+    assert "AttributeError" in log.read_text()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bolt_m30_nylon.log"]
+
+
+def test_sigterm_to_a_single_job_run_is_clean(tmp_path: Path) -> None:
+    cmd = [sys.executable, "-m", "lab", "run", GOOD, "--out", str(tmp_path)]
+    env = {**os.environ, "TMPDIR": str(tmp_path / "tmp")}
+    (tmp_path / "tmp").mkdir()
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True, env=env)
+    assert proc.stderr is not None
+    for line in proc.stderr:
+        if "world done" in line:  # inside the physics, with the world's temp folder in use
+            break
+    proc.send_signal(signal.SIGTERM)
+    err = proc.stderr.read()
+    assert proc.wait(timeout=30) == 143
+    assert "Traceback" not in err
+    assert err.strip().splitlines() == ["interrupted (SIGTERM): stopped; finished results are kept"]
+    assert [p.name for p in tmp_path.iterdir()] == ["tmp"]
+    assert list((tmp_path / "tmp").iterdir()) == []  # the world's temp folder went with it
+
+
+def test_an_interrupt_keeps_the_finished_reports(tmp_path: Path) -> None:
+    """SIGTERM after the first of three scenarios finished: its report stays, whole, and the
+    rest leave nothing behind."""
+    files = [
+        SCENARIO_DIR / f"{n}.yaml" for n in ("faucet_obstacle", "bolt_m24_nylon", "bottle_cap")
+    ]
+    cmd = [sys.executable, "-m", "lab", "run", *map(str, files), "--jobs", "2", "--no-record"]
+    proc = subprocess.Popen(
+        [*cmd, "--out", str(tmp_path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    assert proc.stderr is not None
+    finished = ""
+    for line in proc.stderr:
+        if "record" in line or "verdict done" in line:
+            finished = line.split("]")[0].lstrip("[")
+            break
+    deadline = time.monotonic() + 30
+    while not list(tmp_path.glob("*.json")) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGTERM)
+    _out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143, err
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert f"{finished}.json" in names
+    assert all(n.endswith(".json") for n in names), names  # no temp file, no orphan
+    for n in names:
+        assert json.loads((tmp_path / n).read_text())["scenario"] == n[:-5]
