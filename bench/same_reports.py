@@ -7,7 +7,9 @@ differs or is missing, so it can gate a change::
     .venv/bin/lab run scenarios/*.yaml --jobs 2 --no-record --out /tmp/before
     # ... change the code ...
     .venv/bin/lab run scenarios/*.yaml --jobs 2 --no-record --out /tmp/after
-    .venv/bin/python bench/same_reports.py /tmp/before /tmp/after
+    .venv/bin/python bench/same_reports.py /tmp/before /tmp/after [--allow-new KEY.PATH ...]
+
+``--allow-new`` names keys that a change adds on purpose (present only in the new reports).
 
 Ignored: ``timings_s``, ``recording`` (paths), ``provenance.package_version``,
 ``provenance.versions``, ``provenance.scenario_source`` (a file trimmed to its overrides resolves to
@@ -59,10 +61,17 @@ def differences(a: Any, b: Any, path: str = "") -> list[str]:
 
 
 def main(argv: list[str]) -> int:
-    if len(argv) != 2:
-        print("usage: same_reports.py REFERENCE_DIR NEW_DIR", file=sys.stderr)
+    allowed = {argv[i + 1] for i, a in enumerate(argv[:-1]) if a == "--allow-new"}
+    dirs = [
+        a for i, a in enumerate(argv) if a != "--allow-new" and argv[i - 1 : i] != ["--allow-new"]
+    ]
+    if len(dirs) != 2:
+        print(
+            "usage: same_reports.py REFERENCE_DIR NEW_DIR [--allow-new KEY.PATH ...]",
+            file=sys.stderr,
+        )
         return 2
-    ref, new = (Path(a) for a in argv)
+    ref, new = (Path(a) for a in dirs)
     names = sorted(p.name for p in ref.glob("*.json") if p.name != "campaign.json")
     if not names:
         print(f"no reports in {ref}", file=sys.stderr)
@@ -74,9 +83,13 @@ def main(argv: list[str]) -> int:
             print(f"{name}: missing in {new}")
             bad += 1
             continue
-        diff = differences(
-            _strip(json.loads((ref / name).read_text())), _strip(json.loads(other.read_text()))
-        )
+        diff = [
+            d
+            for d in differences(
+                _strip(json.loads((ref / name).read_text())), _strip(json.loads(other.read_text()))
+            )
+            if d not in {f"{k} (only in new)" for k in allowed}
+        ]
         print(f"{name}: same" if not diff else f"{name}: {len(diff)} differences: {diff[:5]}")
         bad += bool(diff)
     return 1 if bad else 0
