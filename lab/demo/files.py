@@ -37,14 +37,27 @@ NPZ (``screwlab.demo/1``)
     and ``header``: a 0-d string array holding the same keys as the CSV header as JSON. Loaded
     with ``allow_pickle=False``.
 
-Checks on loading (each raises :class:`DemoFileError` naming file and row; for CSV the row is
-the line number in the file, for NPZ the 1-based sample number): missing keys or columns,
-unparsable numbers, NaN/inf, time not strictly increasing, a sampling interval more than
-``PERIOD_TOLERANCE`` off the declared ``sample_period_s``, quaternions not of unit norm
-(``QUAT_NORM_TOLERANCE``), positions beyond ``MAX_POSITION_M`` (millimetres written as metres),
-fewer than ``MIN_SAMPLES`` samples, phase or index in the header disagreeing with the file
-name, mixed sample periods, and (with a scenario) a header naming another scenario.
-Time is shifted to start at 0.
+Checks on loading (each raises :class:`DemoFileError`, one line ``file: row N: key: got X;
+expected Y``; for CSV the row is the line number in the file, for NPZ the 1-based sample
+number; header problems name ``header.<key>``). Sizes first, before anything is allocated:
+the file size (``MAX_FILE_BYTES``), the files per phase (``MAX_DEMOS``), the samples of a
+demonstration (``MIN_SAMPLES`` to ``MAX_SAMPLES``, an NPZ member's declared shape is checked
+before its data is read), its duration (samples x ``sample_period_s`` up to
+``MAX_DURATION_S``), the samples of the whole set (``MAX_SET_SAMPLES``). Then the content:
+missing keys or columns, numbers of the wrong type (strings, complex, booleans, pickled
+objects in an NPZ), unparsable numbers, NaN/inf, time not strictly increasing, a sampling
+interval more than ``PERIOD_TOLERANCE`` off the declared ``sample_period_s`` (at most
+``MAX_PERIOD_S``: milliseconds are caught there), quaternions not of unit norm
+(``QUAT_NORM_TOLERANCE``), positions beyond ``MAX_POSITION_M`` (millimetres written as
+metres), phase or index in the header disagreeing with the file name, mixed sample periods,
+and (with a scenario) a header naming another scenario, a sample period other than the
+scenario's ``demonstrator.sample_period_s`` (the learner times the twist by it) or twist
+demonstrations shorter than its ``learner.twist.length``. Time is shifted to start at 0.
+
+Why these bounds: ``MIN_SAMPLES`` is the twist learner's own minimum; the upper ones keep
+the learner within seconds (its GMM fit grows with the samples of the set, the approach
+DMP's rollouts with the duration) while leaving ten times the scripted demonstrator's
+defaults (about 45 approach and 10 x 93 twist samples at 0.1 s).
 
 Writing (:func:`save_demos`) validates first, writes every file to a temporary file in the
 target directory and renames it into place (``os.replace``), so no file is ever half-written
@@ -65,10 +78,13 @@ from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
+from annotated_types import Le
 from scipy.spatial.transform import Rotation
 
 from lab.demo.data import PHASES, Demonstration, DemoSet
-from lab.scenario import Scenario
+from lab.demo.npz_reader import NpzArchive, NpzError
+from lab.learn.twist import MIN_SAMPLES as _TWIST_MIN_SAMPLES
+from lab.scenario import Demonstrator, Scenario
 
 FORMAT = "screwlab.demo/1"
 REQUIRED_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "qx", "qy", "qz", "qw")
@@ -82,12 +98,46 @@ QUAT_NORM_TOLERANCE = 1e-3
 MAX_POSITION_M = 3.0
 #: The convenience angles must give the quaternion's rotation to within this (rad).
 RPY_TOLERANCE_RAD = 1e-6
-MIN_SAMPLES = 5
+#: Fewest samples per demonstration: what the twist learner needs (one number for both).
+MIN_SAMPLES = _TWIST_MIN_SAMPLES
 MIN_TWIST_DEMOS = 2
+
+
+def _schema_max(name: str) -> Any:
+    """The scenario schema's upper bound of ``demonstrator.<name>`` (one source of truth)."""
+    return next(m.le for m in Demonstrator.model_fields[name].metadata if isinstance(m, Le))
+
+
+#: Longest sample period (s): the scenario schema's bound (a larger one is milliseconds).
+MAX_PERIOD_S: float = float(_schema_max("sample_period_s"))
+#: Most files per phase: the scenario schema's bound on approach_count and twist_count.
+MAX_DEMOS: int = int(min(_schema_max("approach_count"), _schema_max("twist_count")))
+#: Most samples per demonstration (100 s at 10 Hz; the scripted ones have 40 to 100). The
+#: learner's GMM fit of ten 1000-sample twists takes about 3 s.
+MAX_SAMPLES = 1000
+#: Longest demonstration (s): the approach DMP's six rollouts run 4.6 times this at 1 ms
+#: steps (about 3 s for a minute); the scripted approach lasts 4 to 5 s, the twist 7.5 to 9.3.
+MAX_DURATION_S = 60.0
+#: Most samples of a whole set: the GMM fit's cost grows with them (5000: 2 to 4 s).
+MAX_SET_SAMPLES = 5000
+#: Largest file (bytes): a full-length CSV with generous number widths, plus its header.
+MAX_FILE_BYTES = 1024 * (MAX_SAMPLES + 64)
+#: Longest NPZ JSON header (characters).
+MAX_HEADER_CHARS = 65536
+#: Longest value shown in an error message (characters).
+SHOW_CHARS = 60
 FILE_PATTERN = re.compile(r"^(approach|twist)_(\d+)\.(csv|npz)$")
 #: Header keys with a type other than text.
 _INT_KEYS = ("index", "seed")
 _FLOAT_KEYS = ("sample_period_s",)
+_TEXT_KEYS = ("format", "phase", "scenario", "frame")
+#: Array name in an NPZ -> its number of columns.
+_NPZ_ARRAYS = {
+    "t": 1,
+    "position": 3,
+    "quat_xyzw": 4,
+    "rpy": 3,
+}
 
 Fmt = Literal["csv", "npz"]
 
@@ -101,6 +151,25 @@ class DemoFileError(ValueError):
         self.problem = problem
         where = f"{self.file}: row {row}" if row is not None else self.file
         super().__init__(f"{where}: {problem}")
+
+
+def show(value: Any, limit: int = SHOW_CHARS) -> str:
+    """``repr`` of a value, cut to ``limit`` characters (one line: repr escapes newlines)."""
+    text = value if isinstance(value, _Shown) else "null" if value is None else repr(value)
+    if isinstance(value, float) and math.isfinite(value):
+        text = f"{value:.6g}"
+    if len(text) > limit:
+        text = f"{text[: limit - 20]}... ({len(text)} chars)"
+    return str(text)
+
+
+class _Shown(str):
+    """Text already formatted for a message (not repr'd again)."""
+
+
+def _bad(path: Path, row: int | None, key: str, got: Any, expected: str) -> DemoFileError:
+    """The one error form: ``key: got X; expected Y`` (X shortened)."""
+    return DemoFileError(path, row, f"{key}: got {show(got)}; expected {expected}")
 
 
 # --------------------------------------------------------------------------------------------
@@ -149,12 +218,12 @@ def save_demos(
     """Write one file per demonstration into ``out_dir`` (created if missing), atomically.
 
     ``scenario`` (optional) fills in ``meta["scenario"]`` where a demonstration lacks it and
-    must agree where it has it. Returns the paths written, approach first.
+    must agree where it has it. Returns the paths written, approach first. Raises
+    :class:`DemoFileError` (nothing written) for a set the loader would refuse.
     """
     if fmt not in ("csv", "npz"):
         raise ValueError(f"fmt must be 'csv' or 'npz', got {fmt!r}")
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     planned: list[tuple[Path, Demonstration]] = []
     for demo in demos.all():
         meta = dict(demo.meta)
@@ -169,10 +238,13 @@ def save_demos(
         demo = Demonstration(demo.t, demo.position, demo.quat_xyzw, demo.phase, meta)
         path = out / file_name(demo.phase, int(meta["index"]), fmt)
         # Never write what could not be loaded back.
+        _check_size(path, len(demo), demo.sample_period_s)
         _validate_arrays(path, demo.t, demo.position, demo.quat_xyzw, None, demo.sample_period_s)
         planned.append((path, demo))
     if len({p for p, _ in planned}) != len(planned):
         raise ValueError("two demonstrations of one phase share an index")
+    _check_set_size(out, [(p, len(d)) for p, d in planned])
+    out.mkdir(parents=True, exist_ok=True)
     temps: list[Path] = []
     try:
         for path, demo in planned:
@@ -198,64 +270,176 @@ def save_demos(
 
 
 # --------------------------------------------------------------------------------------------
-# Reading
+# Bounds (checked before the data they bound is read)
 
 
-def _parse_header_value(path: Path, row: int | None, key: str, text: str) -> Any:
+def _check_size(path: Path, n: int, period: float) -> None:
+    """Samples and duration of one demonstration within what the learner handles."""
+    if n > MAX_SAMPLES:
+        raise _bad(path, None, "samples", _Shown(str(n)), f"at most {MAX_SAMPLES}")
+    if n < MIN_SAMPLES:
+        raise _bad(
+            path, None, "samples", _Shown(str(n)), f"at least {MIN_SAMPLES} (the twist learner's)"
+        )
+    duration = (n - 1) * period
+    if duration > MAX_DURATION_S:
+        raise _bad(
+            path,
+            None,
+            "duration",
+            _Shown(f"{duration:.6g} s ({n} samples x {period:g} s)"),
+            f"at most {MAX_DURATION_S:g} s",
+        )
+
+
+def _check_set_size(where: Path, sizes: Sequence[tuple[Path, int]]) -> None:
+    total = sum(n for _, n in sizes)
+    if total > MAX_SET_SAMPLES:
+        raise _bad(
+            where,
+            None,
+            "samples",
+            _Shown(f"{total} in {len(sizes)} files"),
+            f"at most {MAX_SET_SAMPLES} in a set",
+        )
+
+
+def _check_file_size(path: Path) -> None:
     try:
-        if key in _INT_KEYS:
-            return None if text in ("none", "None", "") else int(text)
-        if key in _FLOAT_KEYS:
-            v = float(text)
-            if not math.isfinite(v) or v <= 0:
-                raise ValueError
-            return v
-    except ValueError:
-        kind = "an integer" if key in _INT_KEYS else "a positive number (s)"
-        raise DemoFileError(path, row, f"header '{key}' is {text!r}; expected {kind}") from None
-    return text
+        size = path.stat().st_size
+    except OSError as exc:
+        raise _bad(
+            path, None, "file", _Shown(f"an unreadable file ({exc.strerror})"), "a file"
+        ) from None
+    if size > MAX_FILE_BYTES:
+        raise _bad(path, None, "file size", _Shown(f"{size} bytes"), f"at most {MAX_FILE_BYTES}")
+
+
+# --------------------------------------------------------------------------------------------
+# Header values
+
+
+def _parse_header_value(
+    path: Path, row: int | None, key: str, value: Any, text: bool = True
+) -> Any:
+    """A header value of its key's type: ``text`` (CSV) is parsed, JSON values (NPZ) must
+    have the type already (``"index": "5"`` is an error, not 5)."""
+    where = f"header.{key}"
+    if not text and key in _INT_KEYS + _FLOAT_KEYS and isinstance(value, str):
+        raise _bad(path, row, where, value, "a number, not text")
+    text = isinstance(value, str)
+    if key in _INT_KEYS:
+        if text:
+            with contextlib.suppress(ValueError):
+                return int(value.strip())
+        elif isinstance(value, int) and not isinstance(value, bool):
+            return value
+        raise _bad(path, row, where, value, "an integer")
+    if key in _FLOAT_KEYS:
+        v: float | None = None
+        if text:
+            with contextlib.suppress(ValueError):
+                v = float(value)
+        elif isinstance(value, int | float) and not isinstance(value, bool):
+            v = float(value)
+        if v is None or not math.isfinite(v) or v <= 0:
+            raise _bad(path, row, where, value, "a positive number (s)")
+        if v > MAX_PERIOD_S:
+            raise _bad(path, row, where, value, f"at most {MAX_PERIOD_S:g} s (milliseconds?)")
+        return v
+    if key in _TEXT_KEYS and not text:
+        raise _bad(path, row, where, value, "text")
+    return value
+
+
+def _check_header(path: Path, header: dict[str, Any], phase: str, index: int) -> None:
+    required = {
+        "format": repr(FORMAT),
+        "phase": f"{phase!r} (the file name's phase)",
+        "sample_period_s": "a positive number (s)",
+    }
+    for key, expected in required.items():
+        if key not in header:
+            raise _bad(path, None, f"header.{key}", _Shown("nothing"), expected)
+    if header["format"] != FORMAT:
+        raise _bad(path, None, "header.format", header["format"], repr(FORMAT))
+    if header["phase"] != phase:
+        expected = f"{phase!r} (the file name's phase)"
+        raise _bad(path, None, "header.phase", header["phase"], expected)
+    if "index" in header and header["index"] != index:
+        raise _bad(path, None, "header.index", header["index"], f"{index} (the file name's index)")
+    if header.get("frame", "base") != "base":
+        raise _bad(path, None, "header.frame", header["frame"], "'base' (the robot base frame)")
+
+
+# --------------------------------------------------------------------------------------------
+# CSV
+
+
+def _csv_lines(path: Path) -> list[str]:
+    _check_file_size(path)
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise _bad(
+            path, None, "file", _Shown(f"an unreadable file ({exc.strerror})"), "a file"
+        ) from None
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise _bad(
+            path,
+            None,
+            "file",
+            _Shown(f"a byte {data[exc.start]:#04x} at offset {exc.start}"),
+            "UTF-8 text",
+        ) from None
+    return [s.rstrip("\r") for s in text.split("\n")]
 
 
 def _read_csv(path: Path) -> tuple[dict[str, Any], np.ndarray, dict[str, int], list[int]]:
     """Header dict, (n, k) table, column -> index, and the file line number of each row."""
-    try:
-        lines = path.read_text().splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DemoFileError(path, None, f"cannot read file ({exc})") from exc
+    lines = _csv_lines(path)
     header: dict[str, Any] = {}
     i = 0
     while i < len(lines) and (lines[i].startswith("#") or not lines[i].strip()):
         text = lines[i].lstrip("#").strip()
         if text:
             key, sep, value = text.partition(":")
-            if not sep:
-                raise DemoFileError(path, i + 1, f"comment {lines[i]!r} is not '# key: value'")
             key = key.strip()
+            if not sep or not key:
+                raise _bad(path, i + 1, "header", lines[i], "a '# key: value' line")
+            if key in header:
+                raise _bad(path, i + 1, f"header.{key}", value.strip(), "each key once")
             header[key] = _parse_header_value(path, i + 1, key, value.strip())
         i += 1
     if i == len(lines):
-        raise DemoFileError(path, None, f"no column header row (expected {','.join(COLUMNS)})")
+        raise _bad(path, None, "columns", _Shown("no header row"), ",".join(COLUMNS))
     names = [c.strip() for c in lines[i].split(",")]
-    columns = {c: k for k, c in enumerate(names)}
+    columns: dict[str, int] = {}
+    for k, c in enumerate(names):
+        if c in columns:
+            raise _bad(path, i + 1, "columns", c, "each column once")
+        columns[c] = k
     missing = [c for c in REQUIRED_COLUMNS if c not in columns]
     if missing:
-        raise DemoFileError(path, i + 1, f"missing column(s) {', '.join(missing)}")
+        raise _bad(path, i + 1, "columns", lines[i], f"{','.join(missing)} among them")
+    data = [j for j in range(i + 1, len(lines)) if lines[j].strip()]
+    period = header.get("sample_period_s")
+    _check_size(path, len(data), period if isinstance(period, float) else 0.0)
     rows: list[list[float]] = []
-    line_numbers: list[int] = []
-    for j in range(i + 1, len(lines)):
-        if not lines[j].strip():
-            continue
+    for j in data:
         cells = lines[j].split(",")
         if len(cells) != len(names):
-            raise DemoFileError(path, j + 1, f"{len(cells)} values, expected {len(names)}")
+            got = _Shown(f"{len(cells)} values")
+            raise _bad(path, j + 1, "row", got, f"{len(names)} ({','.join(names)})")
         try:
             rows.append([float(c) for c in cells])
         except ValueError:
-            bad = next(c for c in cells if not _is_float(c))
-            raise DemoFileError(path, j + 1, f"value {bad.strip()!r} is not a number") from None
-        line_numbers.append(j + 1)
+            k = next(k for k, c in enumerate(cells) if not _is_float(c))
+            raise _bad(path, j + 1, names[k], cells[k].strip(), "a number") from None
     table = np.array(rows, dtype=float).reshape(len(rows), len(names))
-    return header, table, columns, line_numbers
+    return header, table, columns, [j + 1 for j in data]
 
 
 def _is_float(text: str) -> bool:
@@ -264,6 +448,83 @@ def _is_float(text: str) -> bool:
     except ValueError:
         return False
     return True
+
+
+# --------------------------------------------------------------------------------------------
+# NPZ
+
+
+def _npz_header(path: Path, z: NpzArchive) -> dict[str, Any]:
+    head = z.header("header")
+    if head.dtype.kind not in "US" or head.shape != ():
+        got = _Shown(f"dtype {head.dtype}, shape {head.shape}")
+        raise _bad(path, None, "header", got, "a 0-d string array (JSON)")
+    limit = MAX_HEADER_CHARS * (4 if head.dtype.kind == "U" else 1)
+    raw = z.read("header", max_bytes=limit)
+    try:
+        text = raw.item() if raw.dtype.kind == "U" else raw.item().decode("utf-8")
+        doc = json.loads(text)
+    except (ValueError, RecursionError) as exc:
+        why = "nested too deep" if isinstance(exc, RecursionError) else str(exc)[:40]
+        raise _bad(
+            path, None, "header", _Shown(f"invalid JSON ({why})"), "a JSON mapping"
+        ) from None
+    if not isinstance(doc, dict):
+        raise _bad(path, None, "header", _Shown(f"a JSON {type(doc).__name__}"), "a JSON mapping")
+    return {k: _parse_header_value(path, None, k, v, text=False) for k, v in doc.items()}
+
+
+def _npz_shapes(path: Path, z: NpzArchive, names: Sequence[str], period: float) -> int:
+    """The sample count, after checking every array's declared dtype and shape."""
+    t = z.header("t")
+    if len(t.shape) != 1:
+        raise _bad(path, None, "t", _Shown(f"shape {t.shape}"), "(n,): one time per sample")
+    n = t.shape[0]
+    _check_size(path, n, period)
+    for name in names:
+        head = t if name == "t" else z.header(name)
+        if head.dtype.kind not in "fiu" or head.dtype.itemsize > 16:
+            got = _Shown(f"dtype {head.dtype}")
+            raise _bad(path, None, name, got, "real numbers (float or integer)")
+        shape = (n,) if name == "t" else (n, _NPZ_ARRAYS[name])
+        if head.shape != shape:
+            got = _Shown(f"shape {head.shape}")
+            raise _bad(path, None, name, got, f"{shape} (n = {n} samples, as t)")
+    return n
+
+
+def _read_npz(
+    path: Path, phase: str, index: int
+) -> tuple[dict[str, Any], np.ndarray, np.ndarray, np.ndarray, Any]:
+    _check_file_size(path)
+    try:
+        with NpzArchive(path) as z:
+            missing = [k for k in ("t", "position", "quat_xyzw", "header") if k not in z.names]
+            if missing:
+                raise _bad(
+                    path,
+                    None,
+                    "arrays",
+                    _Shown(", ".join(z.names) or "none"),
+                    f"{', '.join(missing)} among them",
+                )
+            header = _npz_header(path, z)
+            _check_header(path, header, phase, index)
+            names = [k for k in _NPZ_ARRAYS if k in z.names]
+            n = _npz_shapes(path, z, names, header["sample_period_s"])
+            arrays = {k: z.read(k, max_bytes=16 * n * _NPZ_ARRAYS[k]).astype(float) for k in names}
+    except NpzError as exc:
+        raise _bad(path, None, exc.key, _Shown(exc.got), exc.expected) from None
+    except OSError as exc:
+        raise _bad(
+            path, None, "file", _Shown(f"an unreadable file ({exc.strerror})"), "a file"
+        ) from None
+    t = arrays["t"]
+    return header, t, arrays["position"], arrays["quat_xyzw"], arrays.get("rpy")
+
+
+# --------------------------------------------------------------------------------------------
+# Validation shared by both formats and by saving
 
 
 def _validate_arrays(
@@ -276,81 +537,82 @@ def _validate_arrays(
     rows: Sequence[int] | None = None,
 ) -> None:
     """The per-sample checks; ``rows[i]`` is how sample i is named in an error."""
-    n = t.shape[0]
+    with np.errstate(all="ignore"):
+        _validate(path, t, position, quat, rpy, period, rows)
 
+
+def _validate(
+    path: Path,
+    t: np.ndarray,
+    position: np.ndarray,
+    quat: np.ndarray,
+    rpy: np.ndarray | None,
+    period: float,
+    rows: Sequence[int] | None,
+) -> None:
     def row(i: int) -> int:
         return rows[i] if rows is not None else i + 1
 
-    if n < MIN_SAMPLES:
-        raise DemoFileError(path, None, f"{n} samples; at least {MIN_SAMPLES} are needed")
+    names = COLUMNS if rpy is not None else REQUIRED_COLUMNS
     table = np.hstack([t[:, None], position, quat] + ([rpy] if rpy is not None else []))
-    bad = ~np.isfinite(table).all(axis=1)
-    if bad.any():
-        raise DemoFileError(path, row(int(np.argmax(bad))), "NaN or infinite value")
+    finite = np.isfinite(table)
+    if not finite.all():
+        i, k = (int(v[0]) for v in np.nonzero(~finite))
+        raise _bad(path, row(i), names[k], float(table[i, k]), "a finite number")
     dt = np.diff(t)
     if (dt <= 0).any():
         i = int(np.argmax(dt <= 0)) + 1
-        raise DemoFileError(
-            path, row(i), f"time not increasing ({float(t[i - 1])!r} s then {float(t[i])!r} s)"
-        )
+        got = _Shown(f"{float(t[i])!r} s after {float(t[i - 1])!r} s")
+        raise _bad(path, row(i), "t_s", got, "increasing times")
     off = np.abs(dt - period) > PERIOD_TOLERANCE * period
     if off.any():
         i = int(np.argmax(off)) + 1
-        raise DemoFileError(
+        raise _bad(
             path,
             row(i),
-            f"sampling interval {dt[i - 1]:.4g} s is far from the declared sample_period_s "
-            f"{period:g} s (tolerance {PERIOD_TOLERANCE:.0%})",
+            "t_s",
+            _Shown(f"a sampling interval of {dt[i - 1]:.4g} s"),
+            f"sample_period_s {period:g} s within {PERIOD_TOLERANCE:.0%} (milliseconds?)",
         )
     dist = np.linalg.norm(position, axis=1)
-    far = dist > MAX_POSITION_M
+    far = ~(dist <= MAX_POSITION_M)
     if far.any():
         i = int(np.argmax(far))
-        raise DemoFileError(
+        raise _bad(
             path,
             row(i),
-            f"position {dist[i]:.4g} m from the base; positions must be in metres (millimetres?)",
+            "x_m,y_m,z_m",
+            _Shown(f"a point {dist[i]:.4g} m from the base"),
+            f"at most {MAX_POSITION_M:g} m: positions in metres, not millimetres",
         )
     norm = np.linalg.norm(quat, axis=1)
-    nonunit = np.abs(norm - 1.0) > QUAT_NORM_TOLERANCE
+    nonunit = ~(np.abs(norm - 1.0) <= QUAT_NORM_TOLERANCE)
     if nonunit.any():
         i = int(np.argmax(nonunit))
-        raise DemoFileError(
-            path, row(i), f"quaternion norm {norm[i]:.6g}; expected a unit quaternion (xyzw)"
+        raise _bad(
+            path,
+            row(i),
+            "qx,qy,qz,qw",
+            _Shown(f"norm {norm[i]:.6g}"),
+            f"a unit quaternion, xyzw (norm 1 within {QUAT_NORM_TOLERANCE:g})",
         )
     if rpy is not None:
         diff = (Rotation.from_euler("xyz", rpy) * Rotation.from_quat(quat).inv()).magnitude()
-        wrong = diff > RPY_TOLERANCE_RAD
+        wrong = ~(diff <= RPY_TOLERANCE_RAD)
         if wrong.any():
             i = int(np.argmax(wrong))
-            raise DemoFileError(
+            raise _bad(
                 path,
                 row(i),
-                f"roll/pitch/yaw disagree with the quaternion by {diff[i]:.3g} rad "
-                "(convention: scipy extrinsic 'xyz', rad); fix or drop these columns",
+                "roll_rad,pitch_rad,yaw_rad",
+                _Shown(f"angles {diff[i]:.3g} rad off the quaternion"),
+                f"agreement within {RPY_TOLERANCE_RAD:g} rad (scipy extrinsic 'xyz'), "
+                "or drop these columns",
             )
 
 
-def _check_header(path: Path, header: dict[str, Any], phase: str, index: int) -> None:
-    for key in ("format", "phase", "sample_period_s"):
-        if key not in header:
-            raise DemoFileError(path, None, f"header key '{key}' is missing")
-    if header["format"] != FORMAT:
-        raise DemoFileError(path, None, f"format {header['format']!r}; expected {FORMAT!r}")
-    if header["phase"] not in PHASES:
-        raise DemoFileError(path, None, f"phase {header['phase']!r}; expected one of {PHASES}")
-    if header["phase"] != phase:
-        raise DemoFileError(
-            path, None, f"phase mismatch: header says {header['phase']!r}, file name {phase!r}"
-        )
-    if header.get("index") is not None and header["index"] != index:
-        raise DemoFileError(
-            path, None, f"index mismatch: header says {header['index']}, file name {index}"
-        )
-    if header.get("frame", "base") != "base":
-        raise DemoFileError(
-            path, None, f"frame {header['frame']!r}; only 'base' (robot base frame) is supported"
-        )
+# --------------------------------------------------------------------------------------------
+# Loading
 
 
 def load_demo_file(path: str | Path) -> Demonstration:
@@ -358,7 +620,7 @@ def load_demo_file(path: str | Path) -> Demonstration:
     path = Path(path)
     m = FILE_PATTERN.match(path.name)
     if m is None:
-        raise DemoFileError(path, None, "file name must be approach_NN.csv|npz or twist_NN...")
+        raise _bad(path, None, "file name", path.name, "approach_NN.csv|npz or twist_NN.csv|npz")
     phase, index, ext = m.group(1), int(m.group(2)), m.group(3)
     rows: list[int] | None
     if ext == "csv":
@@ -370,10 +632,10 @@ def load_demo_file(path: str | Path) -> Demonstration:
         have_rpy = all(c in col for c in RPY_COLUMNS)
         rpy = table[:, [col[c] for c in RPY_COLUMNS]] if have_rpy else None
     else:
-        header, t, position, quat, rpy = _read_npz(path)
+        header, t, position, quat, rpy = _read_npz(path, phase, index)
         rows = None
-        _check_header(path, header, phase, index)
     period = float(header["sample_period_s"])
+    _check_size(path, len(t), period)
     _validate_arrays(path, t, position, quat, rpy, period, rows)
     meta = {k: v for k, v in header.items() if k not in ("format", "phase")}
     meta.setdefault("frame", "base")
@@ -381,37 +643,28 @@ def load_demo_file(path: str | Path) -> Demonstration:
     return Demonstration(t=t - t[0], position=position, quat_xyzw=quat, phase=phase, meta=meta)
 
 
-def _read_npz(path: Path) -> tuple[dict[str, Any], np.ndarray, np.ndarray, np.ndarray, Any]:
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            arrays = {k: z[k] for k in z.files}
-    except (OSError, ValueError, EOFError) as exc:
-        raise DemoFileError(path, None, f"not a readable NPZ file ({exc})") from exc
-    missing = [k for k in ("t", "position", "quat_xyzw", "header") if k not in arrays]
-    if missing:
-        raise DemoFileError(path, None, f"missing array(s) {', '.join(missing)}")
-    try:
-        raw = json.loads(str(arrays["header"]))
-        if not isinstance(raw, dict):
-            raise ValueError("not a mapping")
-    except ValueError as exc:
-        raise DemoFileError(path, None, f"header is not a JSON mapping ({exc})") from exc
-    header = {
-        k: _parse_header_value(path, None, k, str(v)) if k in _FLOAT_KEYS else v
-        for k, v in raw.items()
-    }
-    t = np.asarray(arrays["t"], dtype=float)
-    position = np.asarray(arrays["position"], dtype=float)
-    quat = np.asarray(arrays["quat_xyzw"], dtype=float)
-    rpy = np.asarray(arrays["rpy"], dtype=float) if "rpy" in arrays else None
-    n = t.shape[0] if t.ndim == 1 else -1
-    shapes = [("t", t, (n,)), ("position", position, (n, 3)), ("quat_xyzw", quat, (n, 4))]
-    if rpy is not None:
-        shapes.append(("rpy", rpy, (n, 3)))
-    for name, a, shape in shapes:
-        if n < 0 or a.shape != shape:
-            raise DemoFileError(path, None, f"array '{name}' has shape {a.shape}, expected {shape}")
-    return header, t, position, quat, rpy
+def _demo_files(d: Path) -> dict[tuple[str, int], Path]:
+    """The set's files by (phase, index), counted before any is opened."""
+    found: dict[tuple[str, int], Path] = {}
+    for f in sorted(d.iterdir()):
+        m = FILE_PATTERN.match(f.name)
+        if m is None:
+            continue
+        key = (m.group(1), int(m.group(2)))
+        if key in found:
+            raise _bad(
+                f,
+                None,
+                "file",
+                _Shown(f"a second {key[0]} {key[1]} next to {found[key].name}"),
+                "one file per phase and index",
+            )
+        found[key] = f
+    for phase in PHASES:
+        count = sum(1 for p, _ in found if p == phase)
+        if count > MAX_DEMOS:
+            raise _bad(d, None, f"{phase} files", _Shown(str(count)), f"at most {MAX_DEMOS}")
+    return found
 
 
 def load_demos(path_dir: str | Path, scenario: Scenario | None = None) -> DemoSet:
@@ -422,36 +675,55 @@ def load_demos(path_dir: str | Path, scenario: Scenario | None = None) -> DemoSe
     """
     d = Path(path_dir)
     if not d.is_dir():
-        raise DemoFileError(d, None, "not a directory of demonstration files")
-    found: dict[tuple[str, int], Path] = {}
-    for f in sorted(d.iterdir()):
-        m = FILE_PATTERN.match(f.name)
-        if m is None:
-            continue
-        key = (m.group(1), int(m.group(2)))
-        if key in found:
-            raise DemoFileError(f, None, f"duplicate of {found[key].name} (same phase and index)")
-        found[key] = f
-    demos = {key: load_demo_file(f) for key, f in sorted(found.items())}
+        raise _bad(d, None, "directory", _Shown("no directory"), "a directory of demonstrations")
+    found = _demo_files(d)
+    if not any(p == "approach" for p, _ in found):
+        got = _Shown("no approach demonstration file")
+        raise _bad(d, None, "approach", got, "approach_00.csv or approach_00.npz")
+    n_twist = sum(1 for p, _ in found if p == "twist")
+    if n_twist < MIN_TWIST_DEMOS:
+        raise _bad(d, None, "twist files", _Shown(str(n_twist)), f"at least {MIN_TWIST_DEMOS}")
+    demos: dict[tuple[str, int], Demonstration] = {}
+    first: tuple[Path, float] | None = None
+    for key, f in sorted(found.items()):
+        demo = demos[key] = load_demo_file(f)
+        _check_against_set(f, demo, first, scenario)
+        if first is None:
+            first = (f, demo.sample_period_s)
+        _check_set_size(d, [(found[k], len(v)) for k, v in demos.items()])
     approach = tuple(v for (p, _), v in demos.items() if p == "approach")
     twist = tuple(v for (p, _), v in demos.items() if p == "twist")
-    if not approach:
-        raise DemoFileError(d, None, "no approach demonstration (approach_00.csv or .npz)")
-    if len(twist) < MIN_TWIST_DEMOS:
-        raise DemoFileError(
-            d, None, f"{len(twist)} twist demonstration(s); at least {MIN_TWIST_DEMOS} needed"
-        )
-    period = approach[0].sample_period_s
-    for (phase, _), demo in demos.items():
-        f = found[(phase, demo.meta["index"])]
-        if demo.sample_period_s != period:
-            raise DemoFileError(
+    return DemoSet(approach=approach, twist=twist)
+
+
+def _check_against_set(
+    f: Path, demo: Demonstration, first: tuple[Path, float] | None, scenario: Scenario | None
+) -> None:
+    """What one file must share with the set and the scenario it is loaded for."""
+    period = demo.sample_period_s
+    if scenario is not None:
+        name = demo.meta.get("scenario")
+        if name is not None and name != scenario.name:
+            raise _bad(f, None, "header.scenario", name, f"{scenario.name!r} (the scenario run)")
+        expected = scenario.demonstrator.sample_period_s
+        if period != expected:
+            raise _bad(
                 f,
                 None,
-                f"sample_period_s {demo.sample_period_s:g} differs from {period:g} s "
-                "of the other files",
+                "header.sample_period_s",
+                period,
+                f"{expected:g} s, the scenario's demonstrator.sample_period_s (it times the twist)",
             )
-        name = demo.meta.get("scenario")
-        if scenario is not None and name is not None and name != scenario.name:
-            raise DemoFileError(f, None, f"recorded for scenario {name!r}, not {scenario.name!r}")
-    return DemoSet(approach=approach, twist=twist)
+    if first is not None and period != first[1]:
+        raise _bad(f, None, "header.sample_period_s", period, f"{first[1]:g} s as {first[0].name}")
+    if scenario is None:
+        return
+    length = scenario.learner.twist.length
+    if demo.phase == "twist" and length is not None and len(demo) < length:
+        raise _bad(
+            f,
+            None,
+            "samples",
+            _Shown(str(len(demo))),
+            f"at least {length}, the scenario's learner.twist.length",
+        )

@@ -36,10 +36,15 @@ from lab.learn.gmm import _rng, select_by_bic
 from lab.learn.gmr import gmr
 from lab.learn.preprocess import equidistant_delete, remove_spikes, unwrap_angles
 
-__all__ = ["TwistSkill", "learn_twist", "smoothness"]
+__all__ = ["MIN_SAMPLES", "TwistSkill", "learn_twist", "smoothness"]
 
 SCHEMA = "screwlab.twist/1"
 CHANNELS = ("x", "y", "z", "alpha", "beta", "gamma")
+#: Fewest samples per demonstration, and shortest common length L, the twist learner takes: the
+#: spike test fits local polynomials of degree ``window - 5`` and does nothing below 7
+#: samples, so shorter data would pass uncleaned. The demonstration file loader refuses
+#: shorter files with this same number.
+MIN_SAMPLES = 8
 
 
 def smoothness(X: np.ndarray) -> dict[str, np.ndarray]:
@@ -157,14 +162,16 @@ def learn_twist(
     if len(demos) < 1:
         raise ValueError("learn_twist needs at least one demonstration")
     for i, d in enumerate(demos):
-        if d.ndim != 2 or d.shape[1] != 6 or d.shape[0] < 8 or not np.all(np.isfinite(d)):
-            raise ValueError(f"demos[{i}] must be a finite (n >= 8, 6) array, got {d.shape}")
+        if d.ndim != 2 or d.shape[1] != 6 or d.shape[0] < MIN_SAMPLES or not np.isfinite(d).all():
+            raise ValueError(
+                f"demos[{i}] must be a finite (n >= {MIN_SAMPLES}, 6) array, got {d.shape}"
+            )
     if not dt > 0:
         raise ValueError(f"dt must be > 0, got {dt}")
     gen = _rng(rng)
     L = min(d.shape[0] for d in demos) if length is None else int(length)
-    if L < 8 or min(d.shape[0] for d in demos) < L:
-        raise ValueError(f"length must be in [8, shortest demo], got {length}")
+    if L < MIN_SAMPLES or min(d.shape[0] for d in demos) < L:
+        raise ValueError(f"length must be in [{MIN_SAMPLES}, shortest demo], got {length}")
     clean, n_out = [], 0
     for d in demos:
         u = unwrap_angles(d, columns=slice(3, 6))

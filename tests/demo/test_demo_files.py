@@ -3,6 +3,10 @@ of bad file (file and row named)."""
 
 from __future__ import annotations
 
+import io
+import json
+import time
+import zipfile
 from collections.abc import Callable
 from pathlib import Path
 
@@ -11,7 +15,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from lab.demo.data import Demonstration, DemoSet
-from lab.demo.files import DemoFileError, load_demo_file, load_demos, save_demos
+from lab.demo.files import COLUMNS, DemoFileError, load_demo_file, load_demos, save_demos
 
 
 def _demo(phase: str, index: int, n: int, rng: np.random.Generator) -> Demonstration:
@@ -102,7 +106,9 @@ def test_save_refuses_bad_data(demos, tmp_path):
     P = d.position.copy()
     P[5, 0] = np.nan
     bad = Demonstration(d.t, P, d.quat_xyzw, "twist", d.meta)
-    with pytest.raises(DemoFileError, match=r"twist_00\.csv: row 6: NaN"):
+    with pytest.raises(
+        DemoFileError, match=r"twist_00\.csv: row 6: x_m: got nan; expected a finite number"
+    ):
         save_demos(DemoSet(demos.approach, (bad, *demos.twist[1:])), tmp_path)
     assert list(tmp_path.iterdir()) == []
 
@@ -195,28 +201,33 @@ def _copy_as_npz(d: Path) -> None:
 # (mutation, file named in the error, row named or None, words of the problem). The saved
 # twist_01.csv has 8 header comment lines, the column names on line 9, data from line 10.
 BAD = {
-    "missing-column": (_drop_column("qw"), "twist_01.csv", 9, "missing column(s) qw"),
-    "non-monotonic-time": (_swap_times, "twist_01.csv", 16, "time not increasing"),
-    "nan": (_edit_cell(2, "nan"), "twist_01.csv", 15, "NaN or infinite"),
-    "inf": (_edit_cell(3, "inf"), "twist_01.csv", 15, "NaN or infinite"),
-    "not-a-number": (_edit_cell(3, "0,3x"), "twist_01.csv", 15, "values, expected"),
-    "garbage-cell": (_edit_cell(3, "abc"), "twist_01.csv", 15, "'abc' is not a number"),
-    "sampling-interval": (_edit_cell(0, "0.56"), "twist_01.csv", 15, "sampling interval"),
-    "non-unit-quaternion": (_edit_cell(7, "0.5"), "twist_01.csv", 15, "quaternion norm"),
-    "millimetres": (_scale_positions, "twist_01.csv", 10, "millimetres"),
-    "rpy-disagrees": (_edit_cell(10, "1.0"), "twist_01.csv", 15, "disagree with the quat"),
+    "missing-column": (_drop_column("qw"), "twist_01.csv", 9, "expected qw among them"),
+    "non-monotonic-time": (_swap_times, "twist_01.csv", 16, "expected increasing times"),
+    "nan": (_edit_cell(2, "nan"), "twist_01.csv", 15, "y_m: got nan; expected a finite"),
+    "inf": (_edit_cell(3, "inf"), "twist_01.csv", 15, "z_m: got inf; expected a finite"),
+    "not-a-number": (_edit_cell(3, "0,3x"), "twist_01.csv", 15, "row: got 12 values; expected 11"),
+    "garbage-cell": (_edit_cell(3, "abc"), "twist_01.csv", 15, "z_m: got 'abc'; expected a number"),
+    "sampling-interval": (_edit_cell(0, "0.56"), "twist_01.csv", 15, "got a sampling interval of"),
+    "non-unit-quaternion": (_edit_cell(7, "0.5"), "twist_01.csv", 15, "qx,qy,qz,qw: got norm"),
+    "not millimetres": (_scale_positions, "twist_01.csv", 10, "not millimetres"),
+    "rpy-disagrees": (_edit_cell(10, "1.0"), "twist_01.csv", 15, "rad off the quaternion"),
     "phase-mismatch": (
         _header("# phase: twist", "# phase: approach"),
         "twist_01.csv",
         None,
-        "phase mismatch",
+        "header.phase: got 'approach'; expected 'twist'",
     ),
-    "index-mismatch": (_header("# index: 1", "# index: 4"), "twist_01.csv", None, "index mismatch"),
+    "index-mismatch": (
+        _header("# index: 1", "# index: 4"),
+        "twist_01.csv",
+        None,
+        "header.index: got 4; expected 1",
+    ),
     "missing-period": (
         _header("# sample_period_s: 0.1", None),
         "twist_01.csv",
         None,
-        "'sample_period_s' is missing",
+        "header.sample_period_s: got nothing; expected a positive",
     ),
     "bad-period": (
         _header("# sample_period_s: 0.1", "# sample_period_s: fast"),
@@ -228,16 +239,21 @@ BAD = {
         _header("# frame: base", "# frame: world"),
         "twist_01.csv",
         None,
-        "only 'base'",
+        "header.frame: got 'world'; expected 'base'",
     ),
-    "no-approach": (_unlink("approach_00.csv"), "", None, "no approach demonstration"),
+    "no-approach": (
+        _unlink("approach_00.csv"),
+        "",
+        None,
+        "approach: got no approach demonstration file",
+    ),
     "too-few-twists": (
         _unlink("twist_00.csv", "twist_02.csv"),
         "",
         None,
-        "1 twist demonstration(s); at least 2",
+        "twist files: got 1; expected at least 2",
     ),
-    "duplicate": (_copy_as_npz, "twist_01.npz", None, "duplicate of twist_01.csv"),
+    "duplicate": (_copy_as_npz, "twist_01.npz", None, "a second twist 1 next to twist_01.csv"),
 }
 
 
@@ -261,7 +277,9 @@ def test_bad_file(case, demos, tmp_path):
 def test_scenario_mismatch(demos, tmp_path, scenario):
     save_demos(demos, tmp_path)
     load_demos(tmp_path, scenario("bolt_m30_nylon"))
-    with pytest.raises(DemoFileError, match="recorded for scenario 'bolt_m30_nylon'"):
+    with pytest.raises(
+        DemoFileError, match=r"header\.scenario: got 'bolt_m30_nylon'; expected 'bottle_cap'"
+    ):
         load_demos(tmp_path, scenario("bottle_cap"))
 
 
@@ -271,7 +289,10 @@ def test_mixed_sample_periods(demos, tmp_path):
         d.t * 2, d.position, d.quat_xyzw, "twist", {**d.meta, "sample_period_s": 0.2}
     )
     save_demos(DemoSet(demos.approach, (demos.twist[0], other, demos.twist[2])), tmp_path)
-    with pytest.raises(DemoFileError, match=r"twist_01\.csv: sample_period_s 0.2 differs"):
+    with pytest.raises(
+        DemoFileError,
+        match=r"twist_01\.csv: header.sample_period_s: got 0.2; expected 0.1 s as approach_00",
+    ):
         load_demos(tmp_path)
 
 
@@ -287,10 +308,10 @@ def _npz_edit(d: Path, **change: object) -> None:
 @pytest.mark.parametrize(
     ("change", "row", "words"),
     [
-        ({"quat_xyzw": None}, None, "missing array(s) quat_xyzw"),
-        ({"header": np.array("[1, 2]")}, None, "not a JSON mapping"),
-        ({"position": np.zeros((3, 3))}, None, "has shape (3, 3)"),
-        ({"t": np.r_[0.0, 0.1, 0.05, np.arange(3, 78) * 0.1]}, 3, "time not increasing"),
+        ({"quat_xyzw": None}, None, "expected quat_xyzw among them"),
+        ({"header": np.array("[1, 2]")}, None, "header: got a JSON list; expected a JSON mapping"),
+        ({"position": np.zeros((3, 3))}, None, "position: got shape (3, 3); expected (78, 3)"),
+        ({"t": np.r_[0.0, 0.1, 0.05, np.arange(3, 78) * 0.1]}, 3, "expected increasing times"),
     ],
     ids=["missing-array", "bad-header", "bad-shape", "time"],
 )
@@ -306,7 +327,7 @@ def test_bad_npz(change, row, words, demos, tmp_path):
 def test_npz_is_not_unpickled(demos, tmp_path):
     save_demos(demos, tmp_path, fmt="npz")
     _npz_edit(tmp_path, header=np.array([{"a": 1}], dtype=object))
-    with pytest.raises(DemoFileError, match="not a readable NPZ"):
+    with pytest.raises(DemoFileError, match="header: got dtype object"):
         load_demos(tmp_path)
 
 
@@ -324,7 +345,7 @@ def test_user_file_without_optional_columns(tmp_path):
 
 
 def test_not_a_directory(tmp_path):
-    with pytest.raises(DemoFileError, match="not a directory"):
+    with pytest.raises(DemoFileError, match="got no directory"):
         load_demos(tmp_path / "missing")
 
 
@@ -332,3 +353,238 @@ def test_demofile_error_message():
     e = DemoFileError("a/twist_03.csv", 12, "NaN or infinite value")
     assert str(e) == "a/twist_03.csv: row 12: NaN or infinite value"
     assert str(DemoFileError("a", None, "x")) == "a: x"
+
+
+# --- hostile files: one line naming file, key and value, refused fast, before allocating --------
+
+
+def _npz_member(d: Path, name: str, header_edit: Callable[[str], str]) -> None:
+    """Rewrite the NPY header of one member of twist_01.npz (the data bytes stay)."""
+    p = d / "twist_01.npz"
+    with zipfile.ZipFile(p) as z:
+        members = {n: z.read(n) for n in z.namelist()}
+    npy = members[f"{name}.npy"]
+    hlen = int.from_bytes(npy[8:10], "little")
+    header = header_edit(npy[10 : 10 + hlen].decode("latin1")).rstrip().ljust(hlen - 1) + "\n"
+    members[f"{name}.npy"] = (
+        npy[:8] + len(header).to_bytes(2, "little") + header.encode("latin1") + npy[10 + hlen :]
+    )
+    with zipfile.ZipFile(p, "w") as z:
+        for n, data in members.items():
+            z.writestr(n, data)
+
+
+def _npz_header_edit(**change: object) -> Callable[[Path], None]:
+    def edit(d: Path) -> None:
+        with np.load(d / "twist_01.npz") as z:
+            head = json.loads(str(z["header"]))
+        head.update(change)
+        _npz_edit(d, header=np.array(json.dumps(head)))
+
+    return edit
+
+
+def _npz_times(d: Path) -> None:
+    with np.load(d / "twist_01.npz") as z:
+        t = z["t"]
+    _npz_edit(d, t=t * 1000.0)
+
+
+def _write(name: str, data: Callable[[Path], bytes]) -> Callable[[Path], None]:
+    def edit(d: Path) -> None:
+        (d / name).write_bytes(data(d))
+
+    return edit
+
+
+def _npy_bytes(d: Path) -> bytes:
+    buf = io.BytesIO()
+    with np.load(d / "twist_01.npz") as z:
+        np.save(buf, z["t"])
+    return buf.getvalue()
+
+
+def _many_rows(n: int, period: float = 0.1, name: str = "twist_01.csv") -> Callable[[Path], None]:
+    """A consistently timed CSV of n samples (positions and orientation held)."""
+
+    def edit(d: Path) -> None:
+        row = "-0.6,0.05,0.3,1.0,0.0,0.0,0.0"
+        text = f"# format: screwlab.demo/1\n# phase: twist\n# sample_period_s: {period!r}\n"
+        text += "t_s,x_m,y_m,z_m,qx,qy,qz,qw\n"
+        text += "".join(f"{i * period!r},{row}\n" for i in range(n))
+        (d / name).write_text(text)
+
+    return edit
+
+
+def _extra_twists(count: int, n: int) -> Callable[[Path], None]:
+    def edit(d: Path) -> None:
+        for i in range(count):
+            _many_rows(n, name=f"twist_{10 + i:02d}.csv")(d)
+
+    return edit
+
+
+# (format of the good set, mutation, file named, words of the message)
+HOSTILE = {
+    "npz-string-times": (
+        "npz",
+        lambda d: _npz_edit(d, t=np.arange(78).astype(str)),
+        "t: got dtype <U21; expected real numbers",
+    ),
+    "npz-complex-times": (
+        "npz",
+        lambda d: _npz_edit(d, t=np.arange(78) * 0.1 + 0j),
+        "t: got dtype complex128; expected real numbers",
+    ),
+    "npz-bool-quat": (
+        "npz",
+        lambda d: _npz_edit(d, quat_xyzw=np.ones((78, 4), bool)),
+        "quat_xyzw: got dtype bool",
+    ),
+    "npz-pickled-times": (
+        "npz",
+        lambda d: _npz_edit(d, t=np.array([0.1] * 78, dtype=object)),
+        "t: got dtype object",
+    ),
+    "npz-truncated": (
+        "npz",
+        _write("twist_01.npz", lambda d: (d / "twist_01.npz").read_bytes()[:900]),
+        "archive: got a damaged zip file",
+    ),
+    "npz-is-npy": (
+        "npz",
+        _write("twist_01.npz", _npy_bytes),
+        "archive: got a single .npy array; expected an NPZ archive",
+    ),
+    "npz-random-bytes": (
+        "npz",
+        _write("twist_01.npz", lambda d: np.random.default_rng(1).bytes(3000)),
+        "archive: got data starting",
+    ),
+    "npz-10^12-samples": (
+        "npz",
+        lambda d: _npz_member(d, "t", lambda h: h.replace("(78,)", "(1000000000000,)")),
+        "samples: got 1000000000000; expected at most 1000",
+    ),
+    "npz-huge-position": (
+        "npz",
+        lambda d: _npz_member(d, "position", lambda h: h.replace("(78, 3)", "(78000000000, 3)")),
+        "position: got shape (78000000000, 3); expected (78, 3)",
+    ),
+    "npz-short-data": (
+        "npz",
+        lambda d: _npz_member(d, "position", lambda h: h.replace("(78, 3)", "(78, 30)")),
+        "position: got shape (78, 30)",
+    ),
+    "npz-null-index": (
+        "npz",
+        _npz_header_edit(index=None),
+        "header.index: got null; expected an integer",
+    ),
+    "npz-text-index": (
+        "npz",
+        _npz_header_edit(index="1"),
+        "header.index: got '1'; expected a number, not text",
+    ),
+    "npz-bool-index": (
+        "npz",
+        _npz_header_edit(index=True),
+        "header.index: got True; expected an integer",
+    ),
+    "npz-2d-times": (
+        "npz",
+        lambda d: _npz_edit(d, t=np.zeros((78, 2))),
+        "t: got shape (78, 2); expected (n,)",
+    ),
+    "npz-times-in-ms": (
+        "npz",
+        _npz_times,
+        "t_s: got a sampling interval of 100 s; expected sample_period_s 0.1 s",
+    ),
+    "npz-period-in-ms": (
+        "npz",
+        _npz_header_edit(sample_period_s=100.0),
+        "header.sample_period_s: got 100; expected at most 1 s (milliseconds?)",
+    ),
+    "npz-deep-json": (
+        "npz",
+        lambda d: _npz_edit(d, header=np.array("[" * 50_000)),
+        "header: got invalid JSON",
+    ),
+    "npz-long-scenario-name": (
+        "npz",
+        _npz_header_edit(scenario="x" * 50_000),
+        "header.scenario: got 'xxxxxxxx",
+    ),
+    "npz-huge-header": (
+        "npz",
+        _npz_header_edit(scenario="x" * 100_000),
+        "header: got a declared 400584 bytes (shape (), <U100146); expected at most 262144",
+    ),
+    "csv-null-index": (
+        "csv",
+        _header("# index: 1", "# index: none"),
+        "header.index: got 'none'; expected an integer",
+    ),
+    "csv-period-in-ms": (
+        "csv",
+        _header("# sample_period_s: 0.1", "# sample_period_s: 100"),
+        "header.sample_period_s: got '100'; expected at most 1 s",
+    ),
+    "csv-duplicate-key": (
+        "csv",
+        _header("# frame: base", "# phase: twist"),
+        "header.phase: got 'twist'; expected each key once",
+    ),
+    "csv-latin1": (
+        "csv",
+        _write(
+            "twist_01.csv", lambda d: (d / "twist_01.csv").read_bytes() + "# é\n".encode("latin-1")
+        ),
+        "file: got a byte 0xe9 at offset",
+    ),
+    "csv-random-bytes": (
+        "csv",
+        _write("twist_01.csv", lambda d: np.random.default_rng(2).bytes(3000)),
+        "twist_01.csv",
+    ),
+    "csv-10000-rows": ("csv", _many_rows(10_000), "samples: got 10000; expected at most 1000"),
+    "csv-huge-file": ("csv", _many_rows(40_000), "file size: got"),
+    "csv-1001-rows": ("csv", _many_rows(1_001), "samples: got 1001; expected at most 1000"),
+    "csv-1-khz": (
+        "csv",
+        _many_rows(900, 0.001),
+        "header.sample_period_s: got 0.001; expected 0.1 s, the scenario's",
+    ),
+    "csv-too-long": (
+        "csv",
+        _many_rows(700, 0.1),
+        "duration: got 69.9 s (700 samples x 0.1 s); expected at most 60 s",
+    ),
+    "csv-7-samples": ("csv", _many_rows(7), "samples: got 7; expected at least 8"),
+    "csv-51-twists": ("csv", _extra_twists(48, 8), "twist files: got 51; expected at most 50"),
+    "csv-set-too-big": ("csv", _extra_twists(9, 590), "samples: got"),
+    "csv-duplicate-column": (
+        "csv",
+        _header(",".join(COLUMNS), ",".join(COLUMNS).replace("qw", "qz")),
+        "columns: got 'qz'; expected each column once",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", list(HOSTILE), ids=list(HOSTILE))
+def test_hostile_file(case, demos, tmp_path, scenario):
+    """Each gets one line naming the file, the key and the value; fast; nothing else raised."""
+    fmt, mutate, words = HOSTILE[case]
+    save_demos(demos, tmp_path, fmt=fmt)
+    mutate(tmp_path)
+    t0 = time.perf_counter()
+    with pytest.raises(DemoFileError) as err:
+        load_demos(tmp_path, scenario("bolt_m30_nylon"))
+    assert time.perf_counter() - t0 < 1.0
+    msg = str(err.value)
+    assert words in msg
+    assert "\n" not in msg and len(msg) < 300 + len(str(tmp_path)), msg
+    assert msg.startswith(str(tmp_path))
+    assert "pickled data" not in msg[len(str(tmp_path)) :]
