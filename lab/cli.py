@@ -286,9 +286,15 @@ def _cmd_demos(args: argparse.Namespace) -> int:
     from lab.demo.cli import write_demos_command
 
     scenarios = [load_scenario(f, seed=args.seed) for f in args.scenarios]  # all checked first
+    outs = [args.out / sc.name if len(scenarios) > 1 else args.out for sc in scenarios]
+    for out in outs:  # an unusable --out is found before the demonstrator runs, not after
+        existing = next(p for p in (out, *out.parents) if p.exists())
+        if not existing.is_dir():
+            raise InputError(f"--out {out}: got {existing}, not a directory; expected a directory")
+        if not os.access(existing, os.W_OK | os.X_OK):
+            raise InputError(f"--out {out}: got {existing}, not writable; expected a writable one")
     code = 0
-    for f, sc in zip(args.scenarios, scenarios, strict=True):
-        out = args.out / sc.name if len(scenarios) > 1 else args.out
+    for f, out in zip(args.scenarios, outs, strict=True):
         code = max(code, write_demos_command(f, out, fmt=args.format, seed=args.seed))
     return code
 

@@ -37,3 +37,23 @@ def test_unwritable_output_exits_2(tmp_path, capsys):
     assert write_demos_command(SCENARIO_DIR / "bolt_m20_nylon.yaml", blocker / "out") == 2
     assert "error: " in capsys.readouterr().err
     assert np.array_equal(blocker.read_bytes(), b"")
+
+
+def test_lab_demos_checks_out_before_demonstrating(tmp_path, capsys, monkeypatch):
+    """An unusable --out (a file on the path) is refused before the demonstrator runs."""
+    from lab import cli
+    from lab.demo import cli as demo_cli
+
+    def never(*args, **kwargs):
+        raise AssertionError("the demonstrator ran although --out is unusable")
+
+    monkeypatch.setattr(demo_cli, "demonstrate", never)
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    scenario = str(SCENARIO_DIR / "bolt_m20_nylon.yaml")
+    for out in (blocker, blocker / "out"):
+        assert cli.main(["demos", scenario, "--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(f"error: --out {out}: got {blocker}, not a directory")
+        assert err.count("\n") == 1
+    assert blocker.read_bytes() == b""
