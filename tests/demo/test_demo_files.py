@@ -15,7 +15,15 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from lab.demo.data import Demonstration, DemoSet
-from lab.demo.files import COLUMNS, DemoFileError, load_demo_file, load_demos, save_demos
+from lab.demo.files import (
+    COLUMNS,
+    MIN_SAMPLES,
+    MIN_TWIST_DEMOS,
+    DemoFileError,
+    load_demo_file,
+    load_demos,
+    save_demos,
+)
 
 
 def _demo(phase: str, index: int, n: int, rng: np.random.Generator) -> Demonstration:
@@ -588,3 +596,41 @@ def test_hostile_file(case, demos, tmp_path, scenario):
     assert "\n" not in msg and len(msg) < 300 + len(str(tmp_path)), msg
     assert msg.startswith(str(tmp_path))
     assert "pickled data" not in msg[len(str(tmp_path)) :]
+
+
+# --- the smallest set the loader accepts is one the learner can learn from -----------------------
+
+
+def _cut(demo: Demonstration, n: int) -> Demonstration:
+    return Demonstration(demo.t[:n], demo.position[:n], demo.quat_xyzw[:n], demo.phase, demo.meta)
+
+
+def test_min_samples_is_the_learners(tmp_path, default_demos, scenario):
+    """MIN_SAMPLES samples and MIN_TWIST_DEMOS twists load and pass the whole learn stage
+    (DMP, candidates, spikes, DTW, GMM/BIC, GMR, transfer); one sample fewer is refused by
+    the loader and by the twist learner alike."""
+    from lab import report
+    from lab.learn.twist import learn_twist
+    from lab.pipeline import RNG_ORDER, _demonstrate, _learn, _State
+
+    sc = scenario("bolt_m30_nylon")
+    full = default_demos(sc.name)
+    small = DemoSet(
+        tuple(_cut(d, MIN_SAMPLES) for d in full.approach),
+        tuple(_cut(d, MIN_SAMPLES) for d in full.twist[:MIN_TWIST_DEMOS]),
+    )
+    save_demos(small, tmp_path / "min", sc)
+    loaded = load_demos(tmp_path / "min", sc)
+    rngs = dict(zip(RNG_ORDER, np.random.default_rng(sc.seed).spawn(len(RNG_ORDER)), strict=True))
+    st = _State(scenario=sc, rngs=rngs, report=report.skeleton(sc))
+    _demonstrate(st, loaded, "files")
+    _learn(st)
+    assert st.learned.twist.mean.shape == (MIN_SAMPLES, 6)
+    assert np.isfinite(st.learned.twist.mean).all()
+    assert all(np.isfinite(c.Y).all() for c in st.learned.candidates.values())
+
+    fewer = DemoSet(small.approach, tuple(_cut(d, MIN_SAMPLES - 1) for d in small.twist))
+    with pytest.raises(DemoFileError, match=f"samples: got {MIN_SAMPLES - 1}; expected at least"):
+        save_demos(fewer, tmp_path / "fewer", sc)
+    with pytest.raises(ValueError, match=f"n >= {MIN_SAMPLES}"):
+        learn_twist([d.pose6() for d in fewer.twist])
