@@ -677,20 +677,20 @@ def load_demos(path_dir: str | Path, scenario: Scenario | None = None) -> DemoSe
     if not d.is_dir():
         raise _bad(d, None, "directory", _Shown("no directory"), "a directory of demonstrations")
     found = _demo_files(d)
+    demos: dict[tuple[str, int], Demonstration] = {}
+    first: tuple[Path, float] | None = None
+    for key, f in sorted(found.items()):  # a bad file is named before a set's gaps
+        demo = demos[key] = load_demo_file(f)
+        _check_against_set(f, demo, first, scenario)
+        if first is None:
+            first = (f, demo.sample_period_s)
+        _check_set_size(d, [(found[k], len(v)) for k, v in demos.items()])
     if not any(p == "approach" for p, _ in found):
         got = _Shown("no approach demonstration file")
         raise _bad(d, None, "approach", got, "approach_00.csv or approach_00.npz")
     n_twist = sum(1 for p, _ in found if p == "twist")
     if n_twist < MIN_TWIST_DEMOS:
         raise _bad(d, None, "twist files", _Shown(str(n_twist)), f"at least {MIN_TWIST_DEMOS}")
-    demos: dict[tuple[str, int], Demonstration] = {}
-    first: tuple[Path, float] | None = None
-    for key, f in sorted(found.items()):
-        demo = demos[key] = load_demo_file(f)
-        _check_against_set(f, demo, first, scenario)
-        if first is None:
-            first = (f, demo.sample_period_s)
-        _check_set_size(d, [(found[k], len(v)) for k, v in demos.items()])
     approach = tuple(v for (p, _), v in demos.items() if p == "approach")
     twist = tuple(v for (p, _), v in demos.items() if p == "twist")
     return DemoSet(approach=approach, twist=twist)

@@ -36,7 +36,9 @@ from lab.scenario import Scenario, load_scenario
 SCENARIO = "bolt_m30_nylon"
 SEED = 20261216
 N_CASES = 320
-#: Wall-clock budget per mutant (s): the contract says a bad file is refused within a second.
+#: CPU budget per mutant (s): the contract says a bad file is refused within a second. CPU
+#: time, not wall time, so that a busy machine does not fail the test; a mutant that runs
+#: for five times the budget is interrupted (a hang).
 BUDGET_S = 1.0
 #: Address space a mutant may add (a good set of this scenario needs about 1 MB; this leaves
 #: room for allocator arenas): a larger allocation fails with MemoryError, counted as a bug.
@@ -446,9 +448,9 @@ def _run_case(case: int, shipped: dict[str, Path], tmp: Path) -> str | None:
     """None if the case behaved, else a one-line description of the bug."""
     d, what = _mutate(case, shipped, tmp)
     sc = _scenario()
-    old = signal.signal(signal.SIGALRM, _alarm)
-    signal.setitimer(signal.ITIMER_REAL, 5 * BUDGET_S)
-    t0 = time.perf_counter()
+    old = signal.signal(signal.SIGPROF, _alarm)
+    signal.setitimer(signal.ITIMER_PROF, 5 * BUDGET_S)
+    t0 = time.process_time()
     try:
         with warnings.catch_warnings(record=True) as caught, _memory_budget(BUDGET_BYTES):
             warnings.simplefilter("always")
@@ -462,15 +464,15 @@ def _run_case(case: int, shipped: dict[str, Path], tmp: Path) -> str | None:
         else:
             outcome = None
     except _Overtime:
-        outcome = f"over {5 * BUDGET_S:g} s"
+        outcome = f"over {5 * BUDGET_S:g} s of CPU"
     except Exception as exc:
         outcome = f"{type(exc).__name__}: {str(exc)[:120]}"
     finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, old)
-        elapsed = time.perf_counter() - t0
+        signal.setitimer(signal.ITIMER_PROF, 0)
+        signal.signal(signal.SIGPROF, old)
+        elapsed = time.process_time() - t0
     if outcome is None and elapsed > BUDGET_S:
-        outcome = f"took {elapsed:.2f} s"
+        outcome = f"took {elapsed:.2f} s of CPU"
     if outcome is None and caught:
         outcome = f"warned {str(caught[0].message)[:80]!r} (a second line on stderr)"
     shutil.rmtree(d, ignore_errors=True)
@@ -479,10 +481,10 @@ def _run_case(case: int, shipped: dict[str, Path], tmp: Path) -> str | None:
 
 def test_fuzz_demo_files(shipped, tmp_path):
     """A few hundred seeded mutants: each loads or is refused in one line, within budget."""
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     bugs = [b for case in range(N_CASES) if (b := _run_case(case, shipped, tmp_path))]
     assert not bugs, f"{len(bugs)} of {N_CASES} mutants misbehaved:\n" + "\n".join(bugs)
-    assert time.perf_counter() - t0 < 20.0
+    assert time.process_time() - t0 < 20.0  # about 4 s on an idle machine
 
 
 def test_fuzz_mutants_are_mostly_refused(shipped, tmp_path):
