@@ -83,7 +83,7 @@ from scipy.spatial.transform import Rotation
 
 from lab.demo.data import PHASES, Demonstration, DemoSet
 from lab.demo.npz_reader import NpzArchive, NpzError
-from lab.learn.twist import MIN_SAMPLES as _TWIST_MIN_SAMPLES
+from lab.learner_needs import MIN_DEMO_SAMPLES
 from lab.scenario import Demonstrator, Scenario
 
 FORMAT = "screwlab.demo/1"
@@ -99,7 +99,7 @@ MAX_POSITION_M = 3.0
 #: The convenience angles must give the quaternion's rotation to within this (rad).
 RPY_TOLERANCE_RAD = 1e-6
 #: Fewest samples per demonstration: what the twist learner needs (one number for both).
-MIN_SAMPLES = _TWIST_MIN_SAMPLES
+MIN_SAMPLES = MIN_DEMO_SAMPLES
 MIN_TWIST_DEMOS = 2
 
 

@@ -35,16 +35,14 @@ from lab.learn.dtw import align_to_reference
 from lab.learn.gmm import _rng, select_by_bic
 from lab.learn.gmr import gmr
 from lab.learn.preprocess import equidistant_delete, remove_spikes, unwrap_angles
+from lab.learner_needs import MIN_DEMO_SAMPLES
 
 __all__ = ["MIN_SAMPLES", "TwistSkill", "learn_twist", "smoothness"]
 
 SCHEMA = "screwlab.twist/1"
 CHANNELS = ("x", "y", "z", "alpha", "beta", "gamma")
-#: Fewest samples per demonstration, and shortest common length L, the twist learner takes: the
-#: spike test fits local polynomials of degree ``window - 5`` and does nothing below 7
-#: samples, so shorter data would pass uncleaned. The demonstration file loader refuses
-#: shorter files with this same number.
-MIN_SAMPLES = 8
+#: Fewest samples per demonstration and shortest common length L (see ``lab.learner_needs``).
+MIN_SAMPLES = MIN_DEMO_SAMPLES
 
 
 def smoothness(X: np.ndarray) -> dict[str, np.ndarray]:
