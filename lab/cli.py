@@ -288,8 +288,8 @@ def _cmd_demos(args: argparse.Namespace) -> int:
     scenarios = [load_scenario(f, seed=args.seed) for f in args.scenarios]  # all checked first
     outs = [args.out / sc.name if len(scenarios) > 1 else args.out for sc in scenarios]
     for out in outs:  # an unusable --out is found before the demonstrator runs, not after
-        existing = next(p for p in (out, *out.parents) if p.exists())
-        if not existing.is_dir():
+        existing = next(p for p in (out, *out.parents) if os.path.exists(p))
+        if not os.path.isdir(existing):
             raise InputError(f"--out {out}: got {existing}, not a directory; expected a directory")
         if not os.access(existing, os.W_OK | os.X_OK):
             raise InputError(f"--out {out}: got {existing}, not writable; expected a writable one")

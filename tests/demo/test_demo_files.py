@@ -634,3 +634,29 @@ def test_min_samples_is_the_learners(tmp_path, default_demos, scenario):
         save_demos(fewer, tmp_path / "fewer", sc)
     with pytest.raises(ValueError, match=f"n >= {MIN_SAMPLES}"):
         learn_twist([d.pose6() for d in fewer.twist])
+
+
+def test_npz_variants_load(demos, tmp_path):
+    """What numpy writes besides plain savez loads the same: compressed archives, big-endian,
+    Fortran-ordered and float32 arrays; the data come back as float64."""
+    save_demos(demos, tmp_path, fmt="npz")
+    p = tmp_path / "twist_01.npz"
+    with np.load(p) as z:
+        a = {k: z[k] for k in z.files}
+    np.savez_compressed(
+        p,
+        t=a["t"].astype(">f8"),
+        position=np.asfortranarray(a["position"]),
+        quat_xyzw=a["quat_xyzw"],
+        rpy=a["rpy"],
+        header=a["header"],
+    )
+    back = load_demos(tmp_path)
+    assert back.same_data(demos)
+    assert back.twist[1].t.dtype == np.float64
+    np.savez(p, **{**a, "t": a["t"].astype(np.float32), "rpy": a["rpy"].astype(np.float32)})
+    with pytest.raises(DemoFileError, match="rad off the quaternion"):  # float32 angles
+        load_demos(tmp_path)
+    del a["rpy"]
+    np.savez(p, **{**a, "t": a["t"].astype(np.float32)})
+    assert load_demos(tmp_path).twist[1].t.dtype == np.float64
