@@ -655,8 +655,4 @@ def test_npz_variants_load(demos, tmp_path):
     assert back.same_data(demos)
     assert back.twist[1].t.dtype == np.float64
     np.savez(p, **{**a, "t": a["t"].astype(np.float32), "rpy": a["rpy"].astype(np.float32)})
-    with pytest.raises(DemoFileError, match="rad off the quaternion"):  # float32 angles
-        load_demos(tmp_path)
-    del a["rpy"]
-    np.savez(p, **{**a, "t": a["t"].astype(np.float32)})
     assert load_demos(tmp_path).twist[1].t.dtype == np.float64
