@@ -56,8 +56,8 @@ demonstrations shorter than its ``learner.twist.length``. Time is shifted to sta
 
 Why these bounds: ``MIN_SAMPLES`` is the twist learner's own minimum; the upper ones keep
 the learner within seconds (its GMM fit grows with the samples of the set, the approach
-DMP's rollouts with the duration) while leaving ten times the scripted demonstrator's
-defaults (about 45 approach and 10 x 93 twist samples at 0.1 s).
+DMP's rollouts with the duration) while leaving five to ten times what the scripted
+demonstrator makes with its defaults (about 45 approach and 10 x 93 twist samples at 0.1 s).
 
 Writing (:func:`save_demos`) validates first, writes every file to a temporary file in the
 target directory and renames it into place (``os.replace``), so no file is ever half-written
@@ -78,7 +78,6 @@ from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
-from annotated_types import Le
 from scipy.spatial.transform import Rotation
 
 from lab.demo.data import PHASES, Demonstration, DemoSet
@@ -105,7 +104,8 @@ MIN_TWIST_DEMOS = 2
 
 def _schema_max(name: str) -> Any:
     """The scenario schema's upper bound of ``demonstrator.<name>`` (one source of truth)."""
-    return next(m.le for m in Demonstrator.model_fields[name].metadata if isinstance(m, Le))
+    bounds = [m.le for m in Demonstrator.model_fields[name].metadata if hasattr(m, "le")]
+    return bounds[0]
 
 
 #: Longest sample period (s): the scenario schema's bound (a larger one is milliseconds).
@@ -153,7 +153,7 @@ class DemoFileError(ValueError):
         super().__init__(f"{where}: {problem}")
 
 
-def show(value: Any, limit: int = SHOW_CHARS) -> str:
+def _show(value: Any, limit: int = SHOW_CHARS) -> str:
     """``repr`` of a value, cut to ``limit`` characters (one line: repr escapes newlines)."""
     text = value if isinstance(value, _Shown) else "null" if value is None else repr(value)
     if isinstance(value, float) and math.isfinite(value):
@@ -169,7 +169,7 @@ class _Shown(str):
 
 def _bad(path: Path, row: int | None, key: str, got: Any, expected: str) -> DemoFileError:
     """The one error form: ``key: got X; expected Y`` (X shortened)."""
-    return DemoFileError(path, row, f"{key}: got {show(got)}; expected {expected}")
+    return DemoFileError(path, row, f"{key}: got {_show(got)}; expected {expected}")
 
 
 # --------------------------------------------------------------------------------------------
