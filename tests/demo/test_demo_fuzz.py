@@ -1,7 +1,8 @@
 """Seeded fuzzing of the demonstration loader: mutants of the files ``lab demos`` writes.
 
 Every mutant of a shipped scenario's CSV and NPZ files (truncations, byte flips, type swaps,
-NaN/inf, huge numbers, header edits, shape edits, dtype edits, NPY header edits, size blow-ups)
+NaN/inf, huge numbers, header edits, shape edits, dtype edits, NPY header edits, size blow-ups,
+removed, renamed, duplicated or emptied files)
 must either load into demonstrations that satisfy the loader's own promises or raise
 :class:`DemoFileError` with a one-line message naming the file, each within a time and memory
 budget. Anything else (another exception, a hang, a giant allocation or message) is a bug.
@@ -410,6 +411,35 @@ def _memory_budget(extra: int):
         resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
 
 
+# --- set-level mutations (the directory) ----------------------------------------------------------
+
+
+def _set_edit(d: Path, target: Path, rng: np.random.Generator) -> str:
+    """Remove, rename, duplicate or replace files of the set; returns what was done."""
+    kind = int(rng.integers(0, 6))
+    if kind == 0:
+        target.unlink()
+        return "removed"
+    if kind == 1:  # another index: the header disagrees with the name
+        target.rename(d / target.name.replace("_0", "_7"))
+        return "renamed"
+    if kind == 2:  # the same phase and index in both formats
+        other = ".csv" if target.suffix == ".npz" else ".npz"
+        target.with_suffix(other).write_bytes(target.read_bytes())
+        return "duplicated"
+    if kind == 3:  # a directory under a demonstration file's name
+        target.unlink()
+        target.mkdir()
+        return "directory"
+    if kind == 4:  # an empty file
+        target.write_bytes(b"")
+        return "emptied"
+    for p in d.iterdir():  # every file of one phase removed
+        if p.name.startswith(target.name.split("_")[0]):
+            p.unlink()
+    return "phase removed"
+
+
 def _mutate(case: int, shipped: dict[str, Path], tmp: Path) -> tuple[Path, str]:
     """Copy a shipped set into ``tmp`` and apply the case's mutation to one of its files."""
     rng = np.random.default_rng([SEED, case])
@@ -418,8 +448,10 @@ def _mutate(case: int, shipped: dict[str, Path], tmp: Path) -> tuple[Path, str]:
     shutil.copytree(shipped[fmt], d)
     target = d / str(rng.choice([f"approach_00.{fmt}", f"twist_01.{fmt}"]))
     data = target.read_bytes()
-    ops: list = BYTE_OPS + (CSV_OPS if fmt == "csv" else NPZ_OPS) * 2
+    ops: list = [*BYTE_OPS, *(CSV_OPS if fmt == "csv" else NPZ_OPS) * 2, _set_edit]
     op = ops[int(rng.integers(0, len(ops)))]
+    if op is _set_edit:
+        return d, f"{fmt}:{target.name}:set {_set_edit(d, target, rng)}"
     if op in CSV_OPS:
         target.write_text(op(data.decode(), rng))
     else:
@@ -448,11 +480,17 @@ def _run_case(case: int, shipped: dict[str, Path], tmp: Path) -> str | None:
     """None if the case behaved, else a one-line description of the bug."""
     d, what = _mutate(case, shipped, tmp)
     sc = _scenario()
+    printed = io.StringIO()
     old = signal.signal(signal.SIGPROF, _alarm)
     signal.setitimer(signal.ITIMER_PROF, 5 * BUDGET_S)
     t0 = time.process_time()
     try:
-        with warnings.catch_warnings(record=True) as caught, _memory_budget(BUDGET_BYTES):
+        with (
+            warnings.catch_warnings(record=True) as caught,
+            contextlib.redirect_stdout(printed),
+            contextlib.redirect_stderr(printed),
+            _memory_budget(BUDGET_BYTES),
+        ):
             warnings.simplefilter("always")
             ds = load_demos(d, sc)
         _check_loaded(ds)
@@ -473,6 +511,8 @@ def _run_case(case: int, shipped: dict[str, Path], tmp: Path) -> str | None:
         elapsed = time.process_time() - t0
     if outcome is None and elapsed > BUDGET_S:
         outcome = f"took {elapsed:.2f} s of CPU"
+    if outcome is None and printed.getvalue():
+        outcome = f"printed {printed.getvalue()[:80]!r}"
     if outcome is None and caught:
         outcome = f"warned {str(caught[0].message)[:80]!r} (a second line on stderr)"
     shutil.rmtree(d, ignore_errors=True)
