@@ -609,9 +609,8 @@ def test_min_samples_is_the_learners(tmp_path, default_demos, scenario):
     """MIN_SAMPLES samples and MIN_TWIST_DEMOS twists load and pass the whole learn stage
     (DMP, candidates, spikes, DTW, GMM/BIC, GMR, transfer); one sample fewer is refused by
     the loader and by the twist learner alike."""
-    from lab import report
     from lab.learn.twist import learn_twist
-    from lab.pipeline import RNG_ORDER, _demonstrate, _learn, _State
+    from lab.pipeline import prepare_skill
 
     sc = scenario("bolt_m30_nylon")
     full = default_demos(sc.name)
@@ -621,13 +620,10 @@ def test_min_samples_is_the_learners(tmp_path, default_demos, scenario):
     )
     save_demos(small, tmp_path / "min", sc)
     loaded = load_demos(tmp_path / "min", sc)
-    rngs = dict(zip(RNG_ORDER, np.random.default_rng(sc.seed).spawn(len(RNG_ORDER)), strict=True))
-    st = _State(scenario=sc, rngs=rngs, report=report.skeleton(sc))
-    _demonstrate(st, loaded, "files")
-    _learn(st)
-    assert st.learned.twist.mean.shape == (MIN_SAMPLES, 6)
-    assert np.isfinite(st.learned.twist.mean).all()
-    assert all(np.isfinite(c.Y).all() for c in st.learned.candidates.values())
+    skill = prepare_skill(sc, demos=loaded, demos_source="files")
+    assert skill.twist.mean.shape == (MIN_SAMPLES, 6)
+    assert np.isfinite(skill.twist.mean).all()
+    assert np.isfinite(skill.dmp.rollout().Y).all()
 
     fewer = DemoSet(small.approach, tuple(_cut(d, MIN_SAMPLES - 1) for d in small.twist))
     with pytest.raises(DemoFileError, match=f"samples: got {MIN_SAMPLES - 1}; expected at least"):

@@ -31,7 +31,7 @@ from lab.demo.data import DemoSet
 from lab.demo.demonstrator import demonstrate
 from lab.demo.files import DemoFileError, load_demos, save_demos
 from lab.paths import SCENARIO_DIR
-from lab.pipeline import demo_rng
+from lab.rng import demo_rng
 from lab.scenario import Scenario, load_scenario
 
 SCENARIO = "bolt_m30_nylon"
