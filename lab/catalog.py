@@ -17,19 +17,22 @@ TCP_ABOVE_FINGER_TIPS_M = 0.012
 
 @dataclass(frozen=True)
 class BoltSpec:
-    """ISO 4017 hex head bolt, coarse pitch (lengths in m)."""
+    """ISO 4017 hex head bolt (lengths in m): ``pitch`` is the ISO 261 coarse pitch, the
+    default; ``fine_pitches`` are the size's ISO 261 fine pitches (first choice), which a
+    scenario may state instead."""
 
     size: str
     diameter: float
     pitch: float
     across_flats: float
     head_height: float
+    fine_pitches: tuple[float, ...] = ()
 
 
 BOLTS: dict[str, BoltSpec] = {
-    "M20": BoltSpec("M20", 0.020, 0.0025, 0.030, 0.0125),
-    "M24": BoltSpec("M24", 0.024, 0.0030, 0.036, 0.0150),
-    "M30": BoltSpec("M30", 0.030, 0.0035, 0.046, 0.0187),
+    "M20": BoltSpec("M20", 0.020, 0.0025, 0.030, 0.0125, (0.0020, 0.0015, 0.0010)),
+    "M24": BoltSpec("M24", 0.024, 0.0030, 0.036, 0.0150, (0.0020, 0.0015, 0.0010)),
+    "M30": BoltSpec("M30", 0.030, 0.0035, 0.046, 0.0187, (0.0030, 0.0020, 0.0015, 0.0010)),
 }
 
 
@@ -52,7 +55,7 @@ MATERIALS: dict[str, Material] = {
 # Bottle with a 28 mm PCO neck and its cap.
 CAP_DIAMETER_M = 0.030
 CAP_HEIGHT_M = 0.016
-CAP_PITCH_M = 0.0027
+CAP_PITCH_M = 0.0027  # the default of thread.pitch_mm for a cap
 NECK_DIAMETER_M = 0.028
 BOTTLE_DIAMETER_M = 0.070
 

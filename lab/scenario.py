@@ -1,28 +1,38 @@
-"""Scenario schema and loader: the only place YAML is parsed.
+"""Scenario schema and loader: every key of a scenario file, its unit, range, default and meaning.
 
-A scenario file is validated once, here, into frozen typed objects; every later stage gets only
-its own sub-config. Any problem raises :class:`ScenarioError`, which names the file, the key path,
-the bad value and what was expected, so the CLI can print it on one line and exit 2.
+A scenario file states only what makes it that scenario; everything else comes from the defaults
+here (``lab show FILE`` prints the fully resolved scenario with each value's source). The file is
+read by :mod:`lab.scenario_yaml` and validated once, here, into frozen typed objects. Every number
+is finite and has a range the physics and the learner can handle (each field's description says
+why); cross-field rules (a faucet's end stop, ISO pitches, demonstration lengths) are checked here
+too. Any problem raises :class:`ScenarioError`, which names the file, the key path, the bad value
+(shortened) and what was expected, so the CLI prints one line and exits 2.
 """
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 from scipy.spatial.transform import Rotation
 
 from lab import catalog
+from lab.scenario_yaml import DocumentError, read_document, shorten
 
 #: Reach check: the wrist point (A6 axis) must lie within this distance of the A2 axis point.
 A2_POINT_M = np.array([0.0, 0.0, 0.340])
 REACH_M = 0.800
 #: From the TCP back along the tool axis to the A6 axis [m] (TCP 0.133 + flange 0.045 + 0.081).
 TCP_TO_A6_M = 0.259
+#: The scripted demonstrator records at most this many samples per demonstration (DTW and the
+#: GMM work on all of them) and the twist learner needs at least ``MIN_TWIST_SAMPLES``.
+MAX_DEMO_SAMPLES = 1000
+MIN_TWIST_SAMPLES = 20
+MIN_APPROACH_SAMPLES = 10
+#: A sensor glitch keeps 2 samples off both ends and needs a slot of 6 samples (lab.demo.noise).
+GLITCH_EDGE_SAMPLES = 6
 
 
 class ScenarioError(ValueError):
@@ -36,16 +46,42 @@ class ScenarioError(ValueError):
         super().__init__(f"{where}: {problem}")
 
 
+class _Problem(ValueError):
+    """A cross-field error raised inside a validator, with the key path it concerns (relative
+    to the model that raised it) and the ``got ...; expected ...`` text."""
+
+    def __init__(self, path: str, problem: str) -> None:
+        self.path = path
+        self.problem = problem
+        super().__init__(problem)
+
+
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
-Vec3 = tuple[float, float, float]
-PositiveFloat = Annotated[float, Field(gt=0)]
-FloatRange = tuple[float, float]
+def Real(lo: float, hi: float, *, open_lo: bool = False) -> Any:
+    """A finite number in ``[lo, hi]`` (``(lo, hi]`` with ``open_lo``); booleans and text are
+    refused, integers accepted."""
+    low = {"gt": lo} if open_lo else {"ge": lo}
+    return Annotated[float, Field(strict=True, le=hi, **low)]
 
 
-def _ordered_range(v: FloatRange) -> FloatRange:
+def Whole(lo: int, hi: int) -> Any:
+    """An integer in ``[lo, hi]`` (``2.0`` and ``true`` are refused)."""
+    return Annotated[int, Field(strict=True, ge=lo, le=hi)]
+
+
+Text = Annotated[str, Field(strict=True)]
+Flag = Annotated[bool, Field(strict=True)]
+#: Positions in the base frame: the arm reaches 0.8 m around A2, so 1.5 m bounds every place.
+Coord = Real(-1.5, 1.5)
+Position = tuple[Coord, Coord, Coord]
+Angle = Real(-360.0, 360.0)
+Rpy = tuple[Angle, Angle, Angle]
+
+
+def _ordered(v: tuple[Any, Any]) -> tuple[Any, Any]:
     if v[0] > v[1]:
         raise ValueError(f"range [{v[0]}, {v[1]}] must have low <= high")
     return v
@@ -54,8 +90,15 @@ def _ordered_range(v: FloatRange) -> FloatRange:
 class Pose(_Model):
     """A pose in the robot base frame: position in m, orientation as roll-pitch-yaw in degrees."""
 
-    position_m: Vec3
-    rpy_deg: Vec3 = (0.0, 0.0, 0.0)
+    position_m: Position = Field(
+        description="Origin of the frame in the base frame, m, each in [-1.5, 1.5] (the arm "
+        "reaches 0.8 m around A2; the reach check refuses what it cannot reach)."
+    )
+    rpy_deg: Rpy = Field(
+        (0.0, 0.0, 0.0),
+        description="Roll, pitch, yaw about the base x, y, z axes (extrinsic xyz), deg, each in "
+        "[-360, 360].",
+    )
 
     def matrix(self) -> np.ndarray:
         """``T_base_frame`` as a 4x4 homogeneous matrix."""
@@ -65,118 +108,230 @@ class Pose(_Model):
         return T
 
 
+_OBJECT_POSE = (
+    "Object frame: origin on the rotation axis at the fixture's top face (where the thread enters "
+    "it), z along the axis out of the fixture."
+)
+
+
 class BoltObject(_Model):
     """An ISO 4017 hex head bolt screwed into a threaded fixture."""
 
-    kind: Literal["bolt"]
-    size: Literal["M20", "M24", "M30"]
-    material: Literal["nylon", "steel"]
-    pose: Pose
+    kind: Literal["bolt"] = Field(description="Object kind: bolt | bottle_cap | faucet.")
+    size: Literal["M20", "M24", "M30"] = Field(
+        description="ISO 4017 size: sets the head (across flats, height) and the ISO 261 pitches."
+    )
+    material: Literal["nylon", "steel"] = Field(
+        description="Sets the mass (density) and the pads' friction coefficient (lab.catalog)."
+    )
+    pose: Pose = Field(description=_OBJECT_POSE)
 
 
 class BottleCapObject(_Model):
     """A screw cap on a bottle with a 28 mm PCO neck."""
 
-    kind: Literal["bottle_cap"]
-    material: Literal["pp", "nylon"] = "pp"
-    pose: Pose
+    kind: Literal["bottle_cap"] = Field(description="Object kind: bolt | bottle_cap | faucet.")
+    material: Literal["pp", "nylon"] = Field(
+        "pp", description="Cap material: sets its mass and the pads' friction (lab.catalog)."
+    )
+    pose: Pose = Field(description=_OBJECT_POSE)
 
 
 class FaucetObject(_Model):
     """A quarter-turn faucet handle (a flat tab on a stem) with a hard end stop."""
 
-    kind: Literal["faucet"]
-    material: Literal["brass", "steel"] = "brass"
-    pose: Pose
-    end_stop_deg: Annotated[float, Field(gt=0, le=180)] = 90.0
-    friction_torque_nm: Annotated[float, Field(ge=0, le=20)] = 0.3
+    kind: Literal["faucet"] = Field(description="Object kind: bolt | bottle_cap | faucet.")
+    material: Literal["brass", "steel"] = Field(
+        "brass", description="Handle material: sets its mass and the pads' friction."
+    )
+    pose: Pose = Field(description=_OBJECT_POSE)
+    end_stop_deg: Real(0.0, 180.0, open_lo=True) = Field(
+        90.0,
+        description="Hard end stop from the closed position, deg, in (0, 180]; checked by the "
+        "lab (PyBullet joint limits are soft). task.turn_deg may not pass it.",
+    )
+    friction_torque_nm: Real(0.0, 20.0) = Field(
+        0.3,
+        description="Valve friction resisting the turn, N m, in [0, 20] (the iiwa's A7 gives "
+        "40 N m; the pads hold far less).",
+    )
 
 
 ObjectSpec = Annotated[BoltObject | BottleCapObject | FaucetObject, Field(discriminator="kind")]
 
 
 class Thread(_Model):
-    """The thread coupling rotation to axial advance."""
+    """The thread coupling rotation to axial advance (bolts and caps; a faucet has none)."""
 
-    pitch_mm: PositiveFloat
-    friction_torque_nm: Annotated[float, Field(ge=0, le=20)]
-    hand: Literal["right", "left"] = "right"
+    pitch_mm: Real(0.5, 6.0) | None = Field(
+        None,
+        description="Axial advance per turn, mm (advance = pitch x turn / 360). Default: the "
+        "catalogue's pitch, the ISO 261 coarse pitch for a bolt (M20 2.5, M24 3, M30 3.5), "
+        "2.7 mm for the 28 mm PCO cap. A bolt takes only its coarse pitch or one of its ISO 261 "
+        "fine pitches; a cap any pitch in [0.5, 6].",
+    )
+    friction_torque_nm: Real(0.0, 20.0) = Field(
+        description="Resisting torque of the thread, N m, in [0, 20] (a velocity motor's "
+        "force in PyBullet); the pads must hold it by friction or slip."
+    )
+    hand: Literal["right", "left"] = Field(
+        "right", description="right | left: which sense of turning drives the thread in."
+    )
 
 
 class Start(_Model):
     """Where the approach starts: TCP position (m), tool pointing down, yaw about base z (deg)."""
 
-    position_m: Vec3
-    yaw_deg: float = 0.0
+    position_m: Position = Field(
+        description="TCP position at the start of the approach, m, base frame, each in "
+        "[-1.5, 1.5] and within reach."
+    )
+    yaw_deg: Real(-180.0, 180.0) = Field(
+        0.0, description="Tool yaw about the base z axis at the start, deg, in [-180, 180]."
+    )
 
 
 class Task(_Model):
     """What to do: turn by ``turn_deg`` in ``direction`` (seen from the axis tip, +z)."""
 
-    turn_deg: float
-    direction: Literal["cw", "ccw"] = "cw"
-    start: Start
-    pregrasp_height_m: Annotated[float, Field(ge=0.02, le=0.3)] = 0.06
-    grasp_yaw_deg: float = 0.0
-
-    @field_validator("turn_deg")
-    @classmethod
-    def _turn(cls, v: float) -> float:
-        if v == 0 or not math.isfinite(v) or abs(v) > 1080:
-            raise ValueError("turn must be nonzero, finite and at most 1080 deg")
-        if v < 0:
-            raise ValueError("turn must be positive; give the sense in 'direction' (cw | ccw)")
-        return v
+    turn_deg: Real(0.0, 360.0, open_lo=True) = Field(
+        description="How far to turn the object, deg, in (0, 360]: the demonstrator teaches "
+        "the whole turn in one hand-guided motion, and A7's 350 deg range wound up in the null "
+        "space allows one full turn. The sense is 'direction'."
+    )
+    direction: Literal["cw", "ccw"] = Field(
+        "cw",
+        description="cw | ccw seen from the axis tip (+z); cw tightens a right-hand thread.",
+    )
+    start: Start = Field(description="Where the approach starts.")
+    pregrasp_height_m: Real(0.02, 0.3) = Field(
+        0.06,
+        description="The approach ends this far above the grasp along the object axis, m, in "
+        "[0.02, 0.3]; the descent covers the rest.",
+    )
+    grasp_yaw_deg: Real(-180.0, 180.0) = Field(
+        0.0,
+        description="Tool yaw about the object axis at the grasp, deg, in [-180, 180] (0 puts "
+        "the pads on two hex flats).",
+    )
 
 
 class Grasp(_Model):
     """Grip by friction: force per pad (the gripper's 20-235 N range)."""
 
-    force_n: Annotated[float, Field(ge=20, le=235)] = 100.0
-    close_speed_m_s: Annotated[float, Field(ge=0.02, le=0.15)] = 0.05
+    force_n: Real(20.0, 235.0) = Field(
+        100.0,
+        description="Grip force per pad, N, in [20, 235] (the 2F-85's range). The pads hold "
+        "the turn by Coulomb friction: too little for the thread's torque and they slip.",
+    )
+    close_speed_m_s: Real(0.02, 0.15) = Field(
+        0.05, description="Finger closing speed, m/s, in [0.02, 0.15] (the 2F-85's range)."
+    )
 
 
 class Obstacle(_Model):
     """An obstacle: an ellipsoid or a box-like superquadric, placed and rotated anywhere."""
 
-    name: str
-    shape: Literal["ellipsoid", "superquadric"]
-    position_m: Vec3
-    rpy_deg: Vec3 = (0.0, 0.0, 0.0)
-    semi_axes_m: tuple[PositiveFloat, PositiveFloat, PositiveFloat]
-    exponents: tuple[int, int, int] = (1, 1, 1)
+    name: Annotated[str, Field(strict=True, pattern=r"^[A-Za-z0-9_-]+$", max_length=32)] = Field(
+        description="Unique name, 1-32 of A-Z a-z 0-9 _ - (names its body and recording entity)."
+    )
+    shape: Literal["ellipsoid", "superquadric"] = Field(
+        description="ellipsoid | superquadric (box-like with exponents > 1)."
+    )
+    position_m: Position = Field(description="Centre in the base frame, m, each in [-1.5, 1.5].")
+    rpy_deg: Rpy = Field(
+        (0.0, 0.0, 0.0), description="Orientation (extrinsic xyz), deg, each in [-360, 360]."
+    )
+    semi_axes_m: tuple[Real(0.005, 1.0), Real(0.005, 1.0), Real(0.005, 1.0)] = Field(
+        description="Semi-axes along the obstacle's own x, y, z, m, each in [0.005, 1]."
+    )
+    exponents: tuple[Whole(1, 10), Whole(1, 10), Whole(1, 10)] = Field(
+        (1, 1, 1),
+        description="Superquadric exponents n (|x/a|^(2n) + ... = 1), integers in [1, 10]; 1 is "
+        "an ellipsoid, 10 already a box with rounded edges, and (x/a)^(2n) stays finite for "
+        "every point of the workspace.",
+    )
 
     @model_validator(mode="after")
     def _exponents(self) -> Obstacle:
-        if any(n < 1 for n in self.exponents):
-            raise ValueError("exponents must be integers >= 1 (1 = ellipsoid)")
         if self.shape == "ellipsoid" and self.exponents != (1, 1, 1):
-            raise ValueError("an ellipsoid has exponents [1, 1, 1]; use shape: superquadric")
+            raise _Problem(
+                "exponents",
+                f"got {list(self.exponents)}; expected [1, 1, 1] for an ellipsoid "
+                "(or shape: superquadric)",
+            )
         return self
 
     def matrix(self) -> np.ndarray:
         return Pose(position_m=self.position_m, rpy_deg=self.rpy_deg).matrix()
 
 
+def _samples(duration_s: float, period_s: float) -> int:
+    """Samples of a demonstration of this duration (as ``lab.demo.demonstrator`` counts them)."""
+    return max(3, round(duration_s / period_s))
+
+
 class Demonstrator(_Model):
     """The scripted teleop-like 'human': counts, timing and the noise it adds (all seeded)."""
 
-    approach_count: Annotated[int, Field(ge=1, le=50)] = 1
-    twist_count: Annotated[int, Field(ge=2, le=50)] = 10
-    sample_period_s: Annotated[float, Field(gt=0, le=1)] = 0.1
-    approach_duration_s: FloatRange = (4.0, 5.0)
-    twist_duration_s: FloatRange = (7.5, 9.3)
-    speed_variation: Annotated[float, Field(ge=0, le=0.9)] = 0.3
-    hesitations: tuple[int, int] = (0, 2)
-    route_deviation_m: Annotated[float, Field(ge=0, le=0.05)] = 0.008
-    tremor_amplitude_mm: FloatRange = (0.2, 1.0)
-    tremor_band_hz: FloatRange = (6.0, 12.0)
-    drift_mm: Annotated[float, Field(ge=0, le=20)] = 1.0
-    glitches: tuple[int, int] = (1, 3)
-    glitch_size_mm: FloatRange = (5.0, 15.0)
-    #: The demonstrations are taught on a copy of the task shifted by this offset (m, base
-    #: frame), so the learned skill must really be generalised (paper Eq. 12, Table 1).
-    teach_offset_m: Vec3 = (0.02, -0.03, 0.0)
+    approach_count: Whole(1, 50) = Field(1, description="Approach demonstrations, in [1, 50].")
+    twist_count: Whole(2, 50) = Field(
+        10, description="Twist demonstrations, in [2, 50] (the GMM needs at least two)."
+    )
+    sample_period_s: Real(0.02, 0.5) = Field(
+        0.1,
+        description="The robot's pose is logged every this many s, in [0.02, 0.5] (0.1 s in "
+        f"the paper); each demonstration must give {MIN_APPROACH_SAMPLES} (approach) or "
+        f"{MIN_TWIST_SAMPLES} (twist) to {MAX_DEMO_SAMPLES} samples.",
+    )
+    approach_duration_s: tuple[Real(1.0, 30.0), Real(1.0, 30.0)] = Field(
+        (4.0, 5.0),
+        description="[low, high] of an approach's duration, s, each in [1, 30] (simulated at "
+        "120 Hz, so the bound keeps a run's demonstrations to minutes).",
+    )
+    twist_duration_s: tuple[Real(1.0, 30.0), Real(1.0, 30.0)] = Field(
+        (7.5, 9.3),
+        description="[low, high] of a twist's duration, s, each in [1, 30] (75..93 samples at "
+        "10 Hz).",
+    )
+    speed_variation: Real(0.0, 0.9) = Field(
+        0.3,
+        description="Relative RMS of the uneven speed profile, in [0, 0.9] (the hand never "
+        "reverses).",
+    )
+    hesitations: tuple[Whole(0, 5), Whole(0, 5)] = Field(
+        (0, 2), description="[low, high] short pauses per demonstration, integers in [0, 5]."
+    )
+    route_deviation_m: Real(0.0, 0.05) = Field(
+        0.008,
+        description="Largest smooth route difference between demonstrations, m, in [0, 0.05].",
+    )
+    tremor_amplitude_mm: tuple[Real(0.0, 5.0), Real(0.0, 5.0)] = Field(
+        (0.2, 1.0),
+        description="[low, high] physiological tremor amplitude, mm, each in [0, 5].",
+    )
+    tremor_band_hz: tuple[Real(0.5, 30.0), Real(0.5, 30.0)] = Field(
+        (6.0, 12.0),
+        description="[low, high] tremor frequency band, Hz, each in [0.5, 30] (the 120 Hz "
+        "physics grid resolves up to 60 Hz).",
+    )
+    drift_mm: Real(0.0, 20.0) = Field(
+        1.0, description="Largest slow drift over one demonstration, mm, in [0, 20]."
+    )
+    glitches: tuple[Whole(0, 10), Whole(0, 10)] = Field(
+        (1, 3),
+        description="[low, high] sensor glitches (singular points) per demonstration, integers "
+        f"in [0, 10]; each needs {GLITCH_EDGE_SAMPLES} samples of its own.",
+    )
+    glitch_size_mm: tuple[Real(0.0, 50.0), Real(0.0, 50.0)] = Field(
+        (5.0, 15.0), description="[low, high] size of a glitch, mm, each in [0, 50]."
+    )
+    teach_offset_m: tuple[Real(-0.1, 0.1), Real(-0.1, 0.1), Real(-0.1, 0.1)] = Field(
+        (0.02, -0.03, 0.0),
+        description="The demonstrations are taught on a copy of the task shifted by this, m, "
+        "base frame, each in [-0.1, 0.1], so the learned skill must be generalised (paper "
+        "Eq. 12, Table 1).",
+    )
 
     _ranges = field_validator(
         "approach_duration_s",
@@ -186,145 +341,337 @@ class Demonstrator(_Model):
         "glitch_size_mm",
         "hesitations",
         "glitches",
-    )(_ordered_range)
+    )(_ordered)
 
-    @field_validator("approach_duration_s", "twist_duration_s", "tremor_band_hz")
-    @classmethod
-    def _positive(cls, v: FloatRange) -> FloatRange:
-        if v[0] <= 0:
-            raise ValueError("must be > 0")
-        return v
+    @model_validator(mode="after")
+    def _lengths(self) -> Demonstrator:
+        period = self.sample_period_s
+        for key, (lo, hi), least in (
+            ("approach_duration_s", self.approach_duration_s, MIN_APPROACH_SAMPLES),
+            ("twist_duration_s", self.twist_duration_s, MIN_TWIST_SAMPLES),
+        ):
+            if _samples(lo, period) < least:
+                raise _Problem(
+                    f"{key}[0]",
+                    f"got {lo} s, {_samples(lo, period)} samples at {period} s; expected at "
+                    f"least {least} samples (>= {least * period:g} s or a shorter period)",
+                )
+            if _samples(hi, period) > MAX_DEMO_SAMPLES:
+                raise _Problem(
+                    f"{key}[1]",
+                    f"got {hi} s, {_samples(hi, period)} samples at {period} s; expected at "
+                    f"most {MAX_DEMO_SAMPLES} samples (<= {MAX_DEMO_SAMPLES * period:g} s)",
+                )
+        fewest = min(
+            _samples(self.approach_duration_s[0], period),
+            _samples(self.twist_duration_s[0], period),
+        )
+        fit = (fewest - GLITCH_EDGE_SAMPLES) // GLITCH_EDGE_SAMPLES
+        if self.glitches[1] > fit:
+            raise _Problem(
+                "glitches[1]",
+                f"got {self.glitches[1]}; expected at most {fit} isolated glitches in the "
+                f"shortest demonstration ({fewest} samples)",
+            )
+        return self
 
 
 class DMPSettings(_Model):
-    n_basis: Annotated[int, Field(ge=2, le=500)] = 50
-    K: PositiveFloat = 1050.0
-    alpha_x: PositiveFloat = 4.0
-    dt: Annotated[float, Field(gt=0, le=0.05)] = 0.001
-    form: Literal["pastor", "ijspeert"] = "pastor"
+    """The approach DMP (paper Eq. 5): basis, stiffness, phase decay, integration step, form."""
+
+    n_basis: Whole(2, 500) = Field(
+        50, description="Gaussian basis functions of the forcing term, in [2, 500]."
+    )
+    K: Real(1.0, 1e4) = Field(
+        1050.0,
+        description="Spring stiffness (1/s^2 before the time scaling; D = 2 sqrt(K)), in "
+        "[1, 1e4]; above that the explicit integration at dt stops following the spring.",
+    )
+    alpha_x: Real(0.5, 20.0) = Field(
+        4.0,
+        description="Decay of the canonical phase x (x' = -alpha_x x / tau), in [0.5, 20]; "
+        "larger squeezes the basis centres towards x = 0.",
+    )
+    dt: Real(5e-4, 0.005) = Field(
+        0.001,
+        description="Integration step of the DMP rollouts, s, in [0.0005, 0.005] (at most "
+        "60 000 steps per candidate for a 30 s approach; stable for K up to 1e4).",
+    )
+    form: Literal["pastor", "ijspeert"] = Field(
+        "pastor", description="pastor (paper Eq. 5) | ijspeert (the original forcing term)."
+    )
+
+
+_GAIN = "in (0, 1000]"
 
 
 class PointStaticParams(_Model):
-    p0: PositiveFloat = 0.1
-    eta: PositiveFloat = 1.0
+    """Field 1: static point potential U = eta/2 (1/p - 1/p0)^2 inside p0 (Table 2)."""
+
+    p0: Real(0.005, 1.0) = Field(0.1, description="Influence radius, m, in [0.005, 1].")
+    eta: Real(0.0, 1000.0, open_lo=True) = Field(1.0, description=f"Gain, m^3/s^2, {_GAIN}.")
 
 
 class PointDynamicParams(_Model):
-    lam: PositiveFloat = 0.2
-    beta: PositiveFloat = 2.0
+    """Field 2: dynamic point potential U = lam (-cos theta)^beta |v| / p (Table 2)."""
+
+    lam: Real(0.0, 1000.0, open_lo=True) = Field(0.2, description=f"Gain, {_GAIN}.")
+    beta: Real(1.0, 10.0) = Field(
+        2.0, description="Exponent of -cos(theta), in [1, 10] (below 1 its gradient is infinite)."
+    )
 
 
 class SteeringParams(_Model):
-    gamma: PositiveFloat = 20.0
-    beta: PositiveFloat = 3.0
+    """Field 3: steering angle phi = gamma R v varphi exp(-beta varphi) (Table 2)."""
+
+    gamma: Real(0.0, 1000.0, open_lo=True) = Field(20.0, description=f"Gain, {_GAIN}.")
+    beta: Real(0.0, 20.0, open_lo=True) = Field(
+        3.0, description="Decay with the angle to the obstacle, 1/rad, in (0, 20]."
+    )
 
 
 class VolumeStaticParams(_Model):
-    A: PositiveFloat = 10.0
-    eta: PositiveFloat = 1.0
+    """Field 4: static volume potential U = A exp(-eta C) / C (Table 2)."""
+
+    A: Real(0.0, 1000.0, open_lo=True) = Field(10.0, description=f"Gain, {_GAIN}.")
+    eta: Real(0.0, 100.0, open_lo=True) = Field(
+        1.0, description="Decay with the isopotential C, in (0, 100]."
+    )
 
 
 class VolumeDynamicParams(_Model):
-    lam: PositiveFloat = 10.0
-    beta: PositiveFloat = 2.0
-    eta: PositiveFloat = 0.5
+    """Field 5: dynamic volume potential U = lam (-cos)^beta |v| / C^eta (Table 2)."""
+
+    lam: Real(0.0, 1000.0, open_lo=True) = Field(10.0, description=f"Gain, {_GAIN}.")
+    beta: Real(1.0, 10.0) = Field(
+        2.0, description="Exponent of -cos, in [1, 10] (below 1 its gradient is infinite)."
+    )
+    eta: Real(0.0, 5.0, open_lo=True) = Field(
+        0.5, description="Exponent of the isopotential C, in (0, 5] (C^-eta near the surface)."
+    )
 
 
 class Potentials(_Model):
     """Hyperparameters of the five fields; the defaults are the paper's Table 2."""
 
-    point_static: PointStaticParams = PointStaticParams()
-    point_dynamic: PointDynamicParams = PointDynamicParams()
-    steering: SteeringParams = SteeringParams()
-    volume_static: VolumeStaticParams = VolumeStaticParams()
-    volume_dynamic: VolumeDynamicParams = VolumeDynamicParams()
+    point_static: PointStaticParams = Field(PointStaticParams(), description="Field 1.")
+    point_dynamic: PointDynamicParams = Field(PointDynamicParams(), description="Field 2.")
+    steering: SteeringParams = Field(SteeringParams(), description="Field 3.")
+    volume_static: VolumeStaticParams = Field(VolumeStaticParams(), description="Field 4.")
+    volume_dynamic: VolumeDynamicParams = Field(VolumeDynamicParams(), description="Field 5.")
 
     def as_dicts(self) -> dict[str, dict[str, float]]:
         return {k: dict(getattr(self, k).model_dump()) for k in type(self).model_fields}
 
 
 class TwistSettings(_Model):
-    length: Annotated[int, Field(ge=10, le=2000)] | None = None
-    k_max: Annotated[int, Field(ge=1, le=20)] = 8
-    dtw_window: Annotated[int, Field(ge=1)] | None = None
+    """The twist learner: common length, BIC scan, DTW window."""
+
+    length: Whole(10, MAX_DEMO_SAMPLES) | None = Field(
+        None,
+        description="Common length L the demonstrations are cut to, samples, in [10, "
+        f"{MAX_DEMO_SAMPLES}] and at most the shortest twist demonstration; null: the shortest "
+        "demonstration.",
+    )
+    k_max: Whole(1, 20) = Field(
+        8, description="Largest number of GMM components of the BIC scan, in [1, 20]."
+    )
+    dtw_window: Whole(1, MAX_DEMO_SAMPLES) | None = Field(
+        None,
+        description=f"Sakoe-Chiba window of the DTW alignment, samples, in [1, "
+        f"{MAX_DEMO_SAMPLES}]; null: no window.",
+    )
 
 
 class Learner(_Model):
-    dmp: DMPSettings = DMPSettings()
-    potentials: Potentials = Potentials()
-    twist: TwistSettings = TwistSettings()
-    #: The potential fields act on the TCP point only, while the tool sweeps around it (the
-    #: gripper body's lower corners are 78 mm from the TCP, the open fingers 52 mm): the
-    #: planner grows every obstacle's semi-axes by this much (tool envelope + the 10 mm
-    #: clearance margin + 12 mm slack) so that keeping the TCP outside the grown shape keeps
-    #: the whole tool clear. FCL then checks the real shapes.
-    obstacle_inflation_m: Annotated[float, Field(ge=0, le=0.3)] = 0.10
+    """How the skills are learned: the approach DMP, its potential fields, the twist GMM/GMR."""
+
+    dmp: DMPSettings = Field(DMPSettings(), description="The approach DMP.")
+    potentials: Potentials = Field(Potentials(), description="The paper's Table 2.")
+    twist: TwistSettings = Field(TwistSettings(), description="The twist learner.")
+    obstacle_inflation_m: Real(0.0, 0.3) = Field(
+        0.10,
+        description="The potential fields act on the TCP point only, while the tool sweeps "
+        "around it (the gripper body's lower corners are 78 mm from the TCP, the open fingers "
+        "52 mm): the planner grows every obstacle's semi-axes by this much, m, in [0, 0.3] "
+        "(tool envelope + the 10 mm clearance margin + 12 mm slack). FCL then checks the real "
+        "shapes.",
+    )
 
 
 class Checks(_Model):
     """Margins of the candidate checks."""
 
-    clearance_margin_m: Annotated[float, Field(ge=0, le=0.2)] = 0.01
-    joint_margin_deg: Annotated[float, Field(ge=0, le=30)] = 2.0
-    ik_tolerance_m: Annotated[float, Field(gt=0, le=0.01)] = 1e-4
-    waypoints: Annotated[int, Field(ge=10, le=5000)] = 200
+    clearance_margin_m: Real(0.0, 0.2) = Field(
+        0.01,
+        description="Least distance of the robot and the held object to every obstacle, m, in "
+        "[0, 0.2].",
+    )
+    joint_margin_deg: Real(0.0, 30.0) = Field(
+        2.0, description="Kept inside every joint limit, deg, in [0, 30]."
+    )
+    ik_tolerance_m: Real(1e-6, 0.01) = Field(
+        1e-4,
+        description="IK position tolerance, m, in [1e-6, 0.01] (below 1e-6 the solver's float "
+        "noise decides).",
+    )
+    waypoints: Whole(10, 5000) = Field(
+        200, description="Waypoints at which a candidate path is checked, in [10, 5000]."
+    )
 
 
 class Expect(_Model):
     """Thresholds the verdict and the scenario's regression test use."""
 
-    passed: bool = True
-    turned_angle_tol_deg: Annotated[float, Field(gt=0)] = 3.0
-    advance_tol_mm: Annotated[float, Field(gt=0)] = 0.1
-    slip_max_deg: Annotated[float, Field(gt=0)] = 2.0
-    end_error_max_pct: Annotated[float, Field(gt=0)] = 0.1
-    min_clearance_m: Annotated[float, Field(ge=0)] | None = None
+    passed: Flag = Field(
+        True,
+        description="Whether the run must pass; false for a scenario that must fail (its "
+        "regression test then asserts the reason).",
+    )
+    turned_angle_tol_deg: Real(0.0, 90.0, open_lo=True) = Field(
+        3.0, description="Turned angle within this of task.turn_deg, deg, in (0, 90]."
+    )
+    advance_tol_mm: Real(0.0, 10.0, open_lo=True) = Field(
+        0.1, description="Axial advance within this of pitch x turn / 360, mm, in (0, 10]."
+    )
+    slip_max_deg: Real(0.0, 360.0, open_lo=True) = Field(
+        2.0, description="Largest slip between the pads and the object, deg, in (0, 360]."
+    )
+    end_error_max_pct: Real(0.0, 100.0, open_lo=True) = Field(
+        0.1,
+        description="Largest executed approach end error, % of the approach length, in (0, 100].",
+    )
+    min_clearance_m: Real(0.0, 0.5) | None = Field(
+        None,
+        description="Least executed clearance to the obstacles, m, in [0, 0.5]; null: "
+        "checks.clearance_margin_m.",
+    )
     selected_method: (
         Literal[
             "none", "point_static", "point_dynamic", "steering", "volume_static", "volume_dynamic"
         ]
         | None
-    ) = None
-    regrasps: Annotated[int, Field(ge=0)] | None = None
-    plain_dmp_collides: bool | None = None
+    ) = Field(None, description="Pin the selected approach method; null: any feasible one.")
+    regrasps: Whole(0, 20) | None = Field(
+        None, description="Exact number of regrasps, in [0, 20]; null: not checked."
+    )
+    plain_dmp_collides: Flag | None = Field(
+        None,
+        description="true: the unobstructed DMP path must be flagged as colliding; null: not "
+        "checked.",
+    )
 
 
 class Scenario(_Model):
     """One validated scenario file."""
 
-    name: Annotated[str, Field(pattern=r"^[a-z0-9_]+$")]
-    description: str = ""
-    seed: Annotated[int, Field(ge=0)]
-    object: ObjectSpec
-    thread: Thread | None = None
-    task: Task
-    grasp: Grasp = Grasp()
-    obstacles: tuple[Obstacle, ...] = ()
-    demonstrator: Demonstrator = Demonstrator()
-    learner: Learner = Learner()
-    checks: Checks = Checks()
-    expect: Expect = Expect()
+    name: Annotated[str, Field(strict=True, pattern=r"^[a-z0-9_]+$", max_length=64)] = Field(
+        description="1-64 of a-z 0-9 _: names the report (NAME.json) and the recording "
+        "(NAME.rrd), so it must be a file name everywhere."
+    )
+    description: Annotated[str, Field(strict=True, max_length=200)] = Field(
+        "", description="One line for `lab list` and the report, at most 200 characters."
+    )
+    seed: Whole(0, 2**32 - 1) = Field(
+        description="Seeds the run's only random generator, an integer in [0, 2^32 - 1]."
+    )
+    object: ObjectSpec = Field(description="The object to turn; 'kind' selects its keys.")
+    thread: Thread | None = Field(
+        None,
+        description="The thread: required for a bolt or a cap (at least friction_torque_nm), "
+        "absent for a faucet.",
+    )
+    task: Task = Field(description="What to do.")
+    grasp: Grasp = Field(Grasp(), description="How hard and how fast to grip.")
+    obstacles: tuple[Obstacle, ...] = Field(
+        (), max_length=20, description="Obstacles in the workspace, at most 20."
+    )
+    demonstrator: Demonstrator = Field(
+        Demonstrator(), description="The scripted demonstrator (all noise from the seed)."
+    )
+    learner: Learner = Field(Learner(), description="How the skills are learned.")
+    checks: Checks = Field(Checks(), description="Margins of the candidate checks.")
+    expect: Expect = Field(
+        Expect(), description="What the verdict and the regression test require."
+    )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _catalogue_pitch(cls, data: Any) -> Any:
+        """An unstated ``thread.pitch_mm`` is the catalogue's (the bolt size's coarse pitch)."""
+        if not isinstance(data, dict):
+            return data
+        thread, obj = data.get("thread"), data.get("object")
+        if not (isinstance(thread, dict) and isinstance(obj, dict)):
+            return data
+        if thread.get("pitch_mm") is not None:
+            return data
+        pitch = catalogue_pitch_mm(obj.get("kind"), obj.get("size"))
+        if pitch is None:
+            return data
+        return {**data, "thread": {**thread, "pitch_mm": pitch}}
 
     @model_validator(mode="after")
     def _consistent(self) -> Scenario:
         kind = self.object.kind
         if kind in ("bolt", "bottle_cap") and self.thread is None:
-            raise ValueError(f"a {kind} needs a 'thread' block (pitch_mm, friction_torque_nm)")
-        if kind == "faucet":
+            raise _Problem(
+                "thread",
+                f"got none; expected a 'thread' block for a {kind} (at least "
+                "friction_torque_nm; pitch_mm defaults to the catalogue's)",
+            )
+        if isinstance(self.object, FaucetObject):
             if self.thread is not None:
-                raise ValueError("a faucet turns without a thread: remove the 'thread' block")
-            stop = self.object.end_stop_deg  # type: ignore[union-attr]
+                raise _Problem(
+                    "thread",
+                    "got a 'thread' block; expected none (a faucet turns without a thread)",
+                )
+            stop = self.object.end_stop_deg
             if self.task.turn_deg > stop:
-                raise ValueError(f"task.turn_deg {self.task.turn_deg} passes the end stop {stop}")
-        names = [o.name for o in self.obstacles]
-        if len(set(names)) != len(names):
-            raise ValueError(f"obstacle names must be unique, got {names}")
+                raise _Problem(
+                    "task.turn_deg",
+                    f"got {self.task.turn_deg:g}; expected at most object.end_stop_deg "
+                    f"{stop:g} (the turn passes the end stop)",
+                )
+        if isinstance(self.object, BoltObject) and self.thread is not None:
+            allowed = iso_pitches_mm(self.object.size)
+            if round(self.thread.pitch_mm or 0.0, 6) not in allowed:
+                listed = ", ".join(f"{p:g}" for p in allowed)
+                raise _Problem(
+                    "thread.pitch_mm",
+                    f"got {self.thread.pitch_mm:g}; expected an ISO 261 pitch of {self.object.size}"
+                    f": {listed} (coarse first)",
+                )
+        self._check_obstacle_names()
+        self._check_twist_length()
         return self
+
+    def _check_obstacle_names(self) -> None:
+        first: dict[str, int] = {}
+        for i, o in enumerate(self.obstacles):
+            if o.name in first:
+                raise _Problem(
+                    f"obstacles[{i}].name",
+                    f"got {shorten(o.name)} again; expected a name not used by "
+                    f"obstacles[{first[o.name]}]",
+                )
+            first[o.name] = i
+
+    def _check_twist_length(self) -> None:
+        length = self.learner.twist.length
+        d = self.demonstrator
+        shortest = _samples(d.twist_duration_s[0], d.sample_period_s)
+        if length is not None and length > shortest:
+            raise _Problem(
+                "learner.twist.length",
+                f"got {length}; expected at most {shortest}, the samples of the shortest twist "
+                "demonstration (demonstrator.twist_duration_s[0] / sample_period_s)",
+            )
 
     # Derived quantities every stage needs (kept here so there is one definition).
     @property
     def pitch_m(self) -> float:
-        if self.thread is None:
+        if self.thread is None or self.thread.pitch_mm is None:
             return 0.0
         return self.thread.pitch_mm / 1000.0
 
@@ -376,6 +723,21 @@ class Scenario(_Model):
         return T
 
 
+def iso_pitches_mm(size: str) -> tuple[float, ...]:
+    """The pitches a bolt of ``size`` may have, mm: the ISO 261 coarse pitch, then the fine."""
+    spec = catalog.BOLTS[size]
+    return tuple(round(p * 1000.0, 6) for p in (spec.pitch, *spec.fine_pitches))
+
+
+def catalogue_pitch_mm(kind: Any, size: Any) -> float | None:
+    """The default pitch of an object, mm (None when the kind or size is unknown or has none)."""
+    if kind == "bolt" and isinstance(size, str) and size in catalog.BOLTS:
+        return round(catalog.BOLTS[size].pitch * 1000.0, 6)
+    if kind == "bottle_cap":
+        return round(catalog.CAP_PITCH_M * 1000.0, 6)
+    return None
+
+
 def _reach_problem(T_base_tcp: np.ndarray) -> str | None:
     wrist = T_base_tcp[:3, 3] - T_base_tcp[:3, 2] * TCP_TO_A6_M
     d = float(np.linalg.norm(wrist - A2_POINT_M))
@@ -386,16 +748,27 @@ def _reach_problem(T_base_tcp: np.ndarray) -> str | None:
     return None
 
 
+_TAGS = ("bolt", "bottle_cap", "faucet")
+
+
 def _format_loc(loc: tuple[Any, ...]) -> str:
     parts: list[str] = []
     for item in loc:
         if isinstance(item, int):
             parts.append(f"[{item}]")
-        elif item in ("bolt", "bottle_cap", "faucet") and parts and parts[-1] == "object":
+        elif item in _TAGS and parts and parts[-1] == "object":
             continue  # pydantic's discriminator tag, not a key the user wrote
         else:
             parts.append(("." if parts else "") + str(item))
     return "".join(parts)
+
+
+def _join(path: str, sub: str) -> str:
+    if not sub:
+        return path
+    if not path:
+        return sub
+    return path + sub if sub.startswith("[") else f"{path}.{sub}"
 
 
 def _lookup(data: Any, loc: tuple[Any, ...]) -> tuple[bool, Any]:
@@ -405,11 +778,20 @@ def _lookup(data: Any, loc: tuple[Any, ...]) -> tuple[bool, Any]:
             isinstance(cur, list) and isinstance(item, int) and item < len(cur)
         ):
             cur = cur[item]
-        elif item in ("bolt", "bottle_cap", "faucet"):
+        elif item in _TAGS:
             continue
         else:
             return False, None
     return True, cur
+
+
+def _expected(msg: str) -> str:
+    """Pydantic's 'Input should be ...' as the 'expected ...' half of a message."""
+    msg = msg.removeprefix("Value error, ").removeprefix("Input should be ")
+    msg = msg.replace("String should have at most", "at most").replace(
+        "Tuple should have at most", "at most"
+    )
+    return msg[0].lower() + msg[1:] if msg else msg
 
 
 def _error_from_validation(file: str | Path, data: Any, exc: ValidationError) -> ScenarioError:
@@ -417,36 +799,43 @@ def _error_from_validation(file: str | Path, data: Any, exc: ValidationError) ->
     loc = tuple(err["loc"])
     path = _format_loc(loc)
     kind = err["type"]
+    cause = (err.get("ctx") or {}).get("error")
+    if isinstance(cause, _Problem):
+        return ScenarioError(file, _join(path, cause.path), cause.problem)
     found, value = _lookup(data, loc)
     if kind == "missing":
         return ScenarioError(file, path, "required key is missing")
     if kind == "extra_forbidden":
         return ScenarioError(file, path, "unknown key (a typo?)")
     if kind == "union_tag_invalid":
-        got = err.get("input", {}).get("kind") if isinstance(err.get("input"), dict) else None
-        tags = err.get("ctx", {}).get("expected_tags", "")
-        return ScenarioError(file, path + ".kind", f"unknown object kind {got!r}; expected {tags}")
+        inp = err.get("input")
+        got = inp.get("kind") if isinstance(inp, dict) else None
+        tags = (err.get("ctx") or {}).get("expected_tags", "")
+        return ScenarioError(
+            file, path + ".kind", f"got unknown object kind {shorten(got)}; expected {tags}"
+        )
     if kind == "union_tag_not_found":
         return ScenarioError(file, path + ".kind", "required key is missing")
-    msg = err["msg"].removeprefix("Value error, ")
-    shown = repr(value) if found else repr(err.get("input"))
-    if msg.startswith("Input should be "):
-        return ScenarioError(
-            file, path, f"got {shown}; expected {msg.removeprefix('Input should be ')}"
-        )
-    return ScenarioError(file, path, f"got {shown}; {msg[0].lower() + msg[1:]}")
+    if kind in ("float_type", "int_type", "bool_type") and isinstance(
+        value if found else err.get("input"), bool | str
+    ):
+        what = {"float_type": "a number", "int_type": "an integer", "bool_type": "true or false"}
+        shown = shorten(value if found else err.get("input"))
+        return ScenarioError(file, path, f"got {shown}; expected {what[kind]}")
+    shown = shorten(value if found else err.get("input"))
+    return ScenarioError(file, path, f"got {shown}; expected {_expected(err['msg'])}")
 
 
 def parse_scenario(data: Any, file: str | Path = "<scenario>") -> Scenario:
     """Validate already-parsed YAML data; raises :class:`ScenarioError`."""
     if not isinstance(data, dict):
         raise ScenarioError(
-            file, "", f"expected a mapping at the top level, got {type(data).__name__}"
+            file, "", f"got {type(data).__name__}; expected a mapping at the top level"
         )
     try:
         sc = Scenario.model_validate(data)
     except ValidationError as exc:
-        raise _error_from_validation(file, data, exc) from exc
+        raise _error_from_validation(file, data, exc) from None
     for key, T in (
         ("object.pose", sc.T_base_pregrasp()),
         ("task.start.position_m", sc.T_base_start()),
@@ -457,20 +846,18 @@ def parse_scenario(data: Any, file: str | Path = "<scenario>") -> Scenario:
     return sc
 
 
+def read_scenario_data(path: str | Path, seed: int | None = None) -> Any:
+    """The file's data as written (``seed`` replacing the file's), before validation."""
+    try:
+        data = read_document(path)
+    except DocumentError as exc:
+        raise ScenarioError(path, exc.key_path, exc.problem) from None
+    if seed is not None and isinstance(data, dict):
+        data = {**data, "seed": seed}
+    return data
+
+
 def load_scenario(path: str | Path, seed: int | None = None) -> Scenario:
     """Read, parse and validate a scenario YAML file (``seed`` overrides the file's seed)."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ScenarioError(path, "", f"cannot read file ({exc.strerror})") from exc
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc)
-        raise ScenarioError(path, "", f"malformed YAML: {where}{problem}") from exc
-    if seed is not None and isinstance(data, dict):
-        data = {**data, "seed": seed}
-    return parse_scenario(data, path)
+    return parse_scenario(read_scenario_data(path, seed), path)

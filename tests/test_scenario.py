@@ -13,7 +13,8 @@ from lab.paths import SCENARIO_DIR
 from lab.scenario import ScenarioError, load_scenario
 
 SCENARIOS = sorted(SCENARIO_DIR.glob("*.yaml"))
-BASE = yaml.safe_load((SCENARIO_DIR / "bolt_m30_nylon.yaml").read_text())
+#: The teaching case fully resolved, so that every key exists to be edited.
+BASE = load_scenario(SCENARIO_DIR / "bolt_m30_nylon.yaml").model_dump(mode="json")
 
 
 def test_the_seven_scenarios_exist() -> None:
@@ -77,14 +78,14 @@ BAD = [
     ("unknown-key", lambda d: {**d, "tread": d["thread"]}, "tread", "unknown key"),
     ("nested-typo", lambda d: _set(d, "grasp.forse_n", 50), "grasp.forse_n", "unknown key"),
     ("wrong-type", lambda d: _set(d, "seed", "abc"), "seed", "'abc'"),
-    ("pitch-zero", lambda d: _set(d, "thread.pitch_mm", 0), "thread.pitch_mm", "greater than 0"),
+    ("pitch-zero", lambda d: _set(d, "thread.pitch_mm", 0), "thread.pitch_mm", "got 0; expected"),
     ("pitch-negative", lambda d: _set(d, "thread.pitch_mm", -3.5), "thread.pitch_mm", "-3.5"),
-    ("turn-zero", lambda d: _set(d, "task.turn_deg", 0), "task.turn_deg", "nonzero"),
+    ("turn-zero", lambda d: _set(d, "task.turn_deg", 0), "task.turn_deg", "greater than 0"),
     (
         "semi-axis-zero",
         lambda d: {**d, "obstacles": [{**OBSTACLE, "semi_axes_m": [0.05, 0.0, 0.05]}]},
         "obstacles[0].semi_axes_m[1]",
-        "greater than 0",
+        "got 0.0; expected greater than or equal to 0.005",
     ),
     ("grip-too-weak", lambda d: _set(d, "grasp.force_n", 10), "grasp.force_n", "20"),
     ("grip-too-strong", lambda d: _set(d, "grasp.force_n", 300), "grasp.force_n", "235"),
@@ -106,8 +107,8 @@ BAD = [
     (
         "bolt-without-thread",
         lambda d: _set(d, "thread", _DELETE),
-        "",
-        "needs a 'thread' block",
+        "thread",
+        "expected a 'thread' block",
     ),
     (
         "obstacle-unknown-shape",
