@@ -52,6 +52,12 @@ def _parser() -> argparse.ArgumentParser:
 
     sub.add_parser("list", help="list the scenarios with a one-line description")
 
+    show = sub.add_parser(
+        "show", help="print a scenario fully resolved, each value with its source (file|default)"
+    )
+    show.add_argument("file", type=Path, metavar="SCENARIO.yaml")
+    show.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
+
     demos = sub.add_parser("demos", help="write a scenario's demonstrations to files")
     demos.add_argument("scenarios", nargs="+", type=Path, metavar="SCENARIO.yaml")
     demos.add_argument("--out", type=Path, required=True, metavar="DIR")
@@ -278,6 +284,13 @@ def _cmd_list() -> int:
     return 0
 
 
+def _cmd_show(args: argparse.Namespace) -> int:
+    from lab.scenario_show import resolved_yaml
+
+    sys.stdout.write(resolved_yaml(args.file, seed=args.seed))
+    return 0
+
+
 def _cmd_demos(args: argparse.Namespace) -> int:
     """Write each scenario's scripted demonstrations (``lab.demo.cli`` owns the command).
 
@@ -313,6 +326,8 @@ def main(argv: list[str] | None = None) -> int:
             return _cmd_run(args)
         if args.command == "demos":
             return _cmd_demos(args)
+        if args.command == "show":
+            return _cmd_show(args)
         return _cmd_replay(args)
     except (ScenarioError, InputError, *_demo_errors()) as exc:
         print(f"error: {exc}", file=sys.stderr)

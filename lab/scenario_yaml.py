@@ -8,8 +8,9 @@ duplicate keys are silently resolved to the last one. Each of these is refused h
 document is built, with one line saying what was found and what was expected:
 
 - the file is at most :data:`MAX_FILE_BYTES` long and UTF-8 (a UTF-8 byte-order mark is allowed);
-- nesting is at most :data:`MAX_DEPTH` levels, checked on the event stream (which PyYAML parses
-  without recursion) before the recursive composer runs;
+- nesting is at most :data:`MAX_DEPTH` levels, checked on the brackets in one linear pass and
+  then on the event stream (which PyYAML parses without recursion) before the recursive composer
+  runs;
 - the document, with every alias expanded, has at most :data:`MAX_NODES` values; counted on the
   composed node graph, where an alias is a shared node, so the count costs one visit per node;
 - no alias refers to a collection that contains it; every mapping key is plain text and appears
@@ -113,14 +114,62 @@ def _decode(raw: bytes) -> str:
         ) from None
 
 
-def _yaml_problem(exc: yaml.YAMLError) -> str:
-    mark = getattr(exc, "problem_mark", None)
-    where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
-    problem = getattr(exc, "problem", None)
+def _yaml_problem(exc: yaml.YAMLError, text: str) -> str:
     if isinstance(exc, yaml.reader.ReaderError):
-        problem = f"character {exc.character!r} at position {exc.position} is not allowed"
-    text = " ".join(str(problem or exc).split())
-    return f"malformed YAML: {where}{shorten(text, 150) if len(text) > 150 else text}"
+        before = text[: exc.position]
+        line, column = before.count("\n") + 1, exc.position - (before.rfind("\n") + 1) + 1
+        return (
+            f"got the character {chr(exc.character)!r} at line {line}, column {column}; "
+            "expected printable text (malformed YAML)"
+        )
+    mark = getattr(exc, "problem_mark", None)
+    where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+    problem = " ".join(str(getattr(exc, "problem", None) or exc).split())
+    if len(problem) > 120:
+        problem = problem[:100] + "..."
+    return f"got malformed YAML{where} ({problem}); expected a YAML document of scenario keys"
+
+
+def _check_flow_depth(text: str) -> None:
+    """Bracket nesting outside quotes and comments, in one linear pass.
+
+    PyYAML's scanner looks ahead over nested flow collections (``[[[[...``) in quadratic time
+    before the parser sees the first of them, so deep brackets are counted here first. Brackets
+    in plain text count too: a false alarm needs 13 of them nested inside one value.
+    """
+    depth, quote, prev = 0, "", "\n"
+    line = 1
+    i, n = 0, len(text)
+    while i < n:
+        ch = text[i]
+        if ch == "\n":
+            line += 1
+        if quote:
+            if ch == "\\" and quote == '"':
+                i += 1
+            elif ch == quote:
+                quote = ""
+        elif ch == "#" and prev in " \t\n":
+            end = text.find("\n", i)
+            i = n if end < 0 else end
+            continue
+        elif ch in "'\"" and prev in " \t\n[{,:":
+            quote = ch
+        elif ch in "[{":
+            depth += 1
+            if depth > MAX_DEPTH:
+                raise DocumentError("", _too_deep(line))
+        elif ch in "]}":
+            depth = max(0, depth - 1)
+        prev = ch
+        i += 1
+
+
+def _too_deep(line: int) -> str:
+    return (
+        f"got nesting deeper than {MAX_DEPTH} levels at line {line}; "
+        f"expected at most {MAX_DEPTH} (the schema is 5 levels deep)"
+    )
 
 
 def _check_depth(text: str) -> None:
@@ -129,12 +178,7 @@ def _check_depth(text: str) -> None:
         if isinstance(event, yaml.CollectionStartEvent):
             depth += 1
             if depth > MAX_DEPTH:
-                line = event.start_mark.line + 1
-                raise DocumentError(
-                    "",
-                    f"got nesting deeper than {MAX_DEPTH} levels at line {line}; "
-                    f"expected at most {MAX_DEPTH} (the schema is 5 levels deep)",
-                )
+                raise DocumentError("", _too_deep(event.start_mark.line + 1))
         elif isinstance(event, yaml.CollectionEndEvent):
             depth -= 1
 
@@ -206,11 +250,12 @@ def _check_keys(root: Node) -> None:
 def read_document(file: str | Path) -> Any:
     """The file's single YAML document as plain data; raises :class:`DocumentError`."""
     text = _decode(_read_bytes(Path(file)))
+    _check_flow_depth(text)
     try:
         _check_depth(text)
         loader = _Loader(text)
     except yaml.YAMLError as exc:
-        raise DocumentError("", _yaml_problem(exc)) from None
+        raise DocumentError("", _yaml_problem(exc, text)) from None
     try:
         node = loader.get_single_node()
         if node is None:
@@ -224,6 +269,6 @@ def read_document(file: str | Path) -> Any:
         _check_keys(node)
         return loader.construct_document(node)
     except yaml.YAMLError as exc:
-        raise DocumentError("", _yaml_problem(exc)) from None
+        raise DocumentError("", _yaml_problem(exc, text)) from None
     finally:
         loader.dispose()

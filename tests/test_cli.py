@@ -162,3 +162,50 @@ def test_table_formats_missing_figures_as_dash(capsys: pytest.CaptureFixture[str
 def test_rerun_binary_is_installed() -> None:
     cmd = record.viewer_command("x.rrd")
     assert Path(cmd[0]).exists() or shutil.which(cmd[0]), cmd
+
+
+def test_show_prints_the_resolved_scenario_with_sources(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``lab show``: every leaf says where it comes from, and the output is a scenario file
+    that resolves to the very same scenario."""
+    from lab.scenario import load_scenario
+
+    assert cli.main(["show", GOOD]) == 0
+    out = capsys.readouterr().out
+    lines = {ln.split(":")[0].strip(): ln for ln in out.splitlines() if ": " in ln}
+    assert lines["friction_torque_nm"].endswith("# file")  # stated in bolt_m30_nylon.yaml
+    assert lines["pitch_mm"].endswith("# default (catalogue)")  # the M30 coarse pitch
+    assert lines["force_n"].endswith("# default")
+    leaves = [ln for ln in out.splitlines()[1:] if not ln.rstrip().endswith(":")]
+    assert all(ln.rsplit("# ", 1)[1] in ("file", "default", "default (catalogue)") for ln in leaves)
+    copy = tmp_path / "resolved.yaml"
+    copy.write_text(out)
+    assert load_scenario(copy) == load_scenario(GOOD)
+
+
+def test_show_marks_a_seed_from_the_command_line(capsys: pytest.CaptureFixture[str]) -> None:
+    assert cli.main(["show", GOOD, "--seed", "7"]) == 0
+    (seed,) = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("seed:")]
+    assert seed.startswith("seed: 7 ") and seed.endswith("# --seed")
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("name: [unclosed\n", "malformed YAML"),
+        (b"name: caf\xe9\n", "got byte 0xE9 at line 1"),
+        ("name: x\nname: y\n", "name: got this key a second time at line 2"),
+    ],
+    ids=["malformed", "latin-1", "duplicate-key"],
+)
+def test_show_refuses_bad_input_on_one_line(
+    text: str | bytes, expected: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    bad = tmp_path / "bad.yaml"
+    bad.write_bytes(text if isinstance(text, bytes) else text.encode())
+    assert cli.main(["show", str(bad)]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"error: {bad}: ") and expected in lines[0]

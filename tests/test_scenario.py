@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 from lab.paths import SCENARIO_DIR
-from lab.scenario import ScenarioError, load_scenario
+from lab.scenario import ScenarioError, load_scenario, parse_scenario, read_scenario_data
 
 SCENARIOS = sorted(SCENARIO_DIR.glob("*.yaml"))
 #: The teaching case fully resolved, so that every key exists to be edited.
@@ -141,7 +141,7 @@ def test_bad_input_names_file_key_and_expectation(tmp_path: Path, edit, key: str
 @pytest.mark.parametrize(
     ("text", "words"),
     [
-        ("name: x\n  seed: [1, 2\n", "malformed YAML: line"),
+        ("name: x\n  seed: [1, 2\n", "got malformed YAML at line"),
         ("- just\n- a list\n", "expected a mapping at the top level"),
         ("", "expected a mapping at the top level"),
     ],
@@ -166,3 +166,254 @@ def test_faucet_cannot_be_told_to_pass_its_stop(tmp_path: Path) -> None:
     path.write_text(yaml.safe_dump(data))
     with pytest.raises(ScenarioError, match="passes the end stop"):
         load_scenario(path)
+
+
+# -- scenario files say only what differs ---------------------------------------------------------
+
+
+def _key_paths(data: object, path: tuple[str, ...] = ()) -> list[tuple[str, ...]]:
+    """Every mapping key of a document (lists are values: their elements are not keys)."""
+    out: list[tuple[str, ...]] = []
+    if isinstance(data, dict):
+        for k, v in data.items():
+            out += [(*path, k), *_key_paths(v, (*path, k))]
+    return out
+
+
+def _restated_defaults(raw: dict, file: Path) -> list[str]:
+    """Keys whose removal leaves the resolved scenario as it is: they restate a default."""
+    full = parse_scenario(raw, file).model_dump()
+    restated = []
+    for keys in _key_paths(raw):
+        trimmed = copy.deepcopy(raw)
+        cur = trimmed
+        for k in keys[:-1]:
+            cur = cur[k]
+        del cur[keys[-1]]
+        try:
+            if parse_scenario(trimmed, file).model_dump() == full:
+                restated.append(".".join(keys))
+        except ScenarioError:
+            pass  # a required key, or one whose default would not fit this scenario
+    return restated
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
+def test_shipped_scenario_states_no_default(path: Path) -> None:
+    assert _restated_defaults(read_scenario_data(path), path) == []
+
+
+def test_a_restated_default_is_found() -> None:
+    """The check above can fail: restating the default grip force and the coarse pitch is seen."""
+    path = SCENARIO_DIR / "bolt_m30_nylon.yaml"
+    raw = read_scenario_data(path)
+    raw["grasp"] = {"force_n": 100.0}
+    raw["thread"] = {**raw["thread"], "pitch_mm": 3.5}
+    assert set(_restated_defaults(raw, path)) == {"grasp", "grasp.force_n", "thread.pitch_mm"}
+
+
+# -- pitch from the catalogue -------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(("size", "coarse"), [("M20", 2.5), ("M24", 3.0), ("M30", 3.5)])
+def test_bolt_pitch_defaults_to_the_iso_coarse_pitch(size: str, coarse: float) -> None:
+    data = _set(_set(BASE, "object.size", size), "thread.pitch_mm", _DELETE)
+    assert parse_scenario(data).thread.pitch_mm == coarse
+
+
+def test_cap_pitch_defaults_to_the_catalogue() -> None:
+    data = read_scenario_data(SCENARIO_DIR / "bottle_cap.yaml")
+    assert "pitch_mm" not in data["thread"]
+    assert parse_scenario(data).pitch_m == pytest.approx(0.0027)
+
+
+def test_a_fine_pitch_is_accepted() -> None:
+    sc = parse_scenario(_set(BASE, "thread.pitch_mm", 2))  # M30x2, ISO 261 fine
+    assert sc.expected_advance_m == pytest.approx(-0.002 * 300 / 360)
+
+
+def test_a_pitch_outside_iso_261_names_the_allowed_values(tmp_path: Path) -> None:
+    path = tmp_path / "p.yaml"
+    path.write_text(yaml.safe_dump(_set(BASE, "thread.pitch_mm", 2.5)))
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    assert str(info.value) == (
+        f"{path}: thread.pitch_mm: got 2.5; expected an ISO 261 pitch of M30: 3.5, 3, 2, 1.5, 1 "
+        "(coarse first)"
+    )
+
+
+# -- hostile files: one short line naming file, key path, value and expectation ----------------
+
+
+def _yaml(edit) -> bytes:
+    return yaml.safe_dump(edit(copy.deepcopy(BASE)), sort_keys=False).encode()
+
+
+GOOD_TEXT = (SCENARIO_DIR / "bolt_m30_nylon.yaml").read_text()
+NAN = float("nan")
+_BOMB = 'a0: &a0 ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]\n' + "".join(
+    f"a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * 9)}]\n" for i in range(1, 9)
+)
+FAUCET = read_scenario_data(SCENARIO_DIR / "faucet_obstacle.yaml")
+
+# (id, file bytes, key path ('' for the whole file), words in the message)
+HOSTILE = [
+    (
+        "latin-1",
+        GOOD_TEXT.replace("nylon hex", "Nylon-Schraube, Größe").encode("latin-1"),
+        "",
+        "got byte 0xF6 at line 5",
+    ),
+    ("utf-16", "\ufeff".encode("utf-16-le") + GOOD_TEXT.encode("utf-16-le"), "", "UTF-16"),
+    ("stray-ff", GOOD_TEXT.encode().replace(b"seed: 30", b"seed: 3\xff0"), "", "byte 0xFF"),
+    ("nul-byte", GOOD_TEXT.encode().replace(b"seed: 30", b"seed: 3\x000"), "", "malformed YAML"),
+    (
+        "duplicate-key",
+        GOOD_TEXT.replace("  turn_deg: 300\n", "  turn_deg: 300\n  turn_deg: 30\n").encode(),
+        "task.turn_deg",
+        "second time",
+    ),
+    ("bool-for-number", _yaml(lambda d: _set(d, "grasp.force_n", True)), "grasp.force_n", "True"),
+    ("text-for-number", _yaml(lambda d: _set(d, "seed", "30")), "seed", "expected an integer"),
+    (
+        "nan-position",
+        _yaml(lambda d: _set(d, "object.pose.position_m", [NAN, 0.0, 0.3])),
+        "object.pose.position_m[0]",
+        "finite number",
+    ),
+    ("nan-yaw", _yaml(lambda d: _set(d, "task.start.yaw_deg", NAN)), "task.start.yaw_deg", "nan"),
+    (
+        "nan-band",
+        _yaml(lambda d: _set(d, "demonstrator.tremor_band_hz", [NAN, 12.0])),
+        "demonstrator.tremor_band_hz[0]",
+        "finite",
+    ),
+    (
+        "inf-offset",
+        _yaml(lambda d: _set(d, "demonstrator.teach_offset_m", [0.0, float("inf"), 0.0])),
+        "demonstrator.teach_offset_m[1]",
+        "finite",
+    ),
+    (
+        "huge-duration",
+        _yaml(lambda d: _set(d, "demonstrator.approach_duration_s", [4.0, 1e308])),
+        "demonstrator.approach_duration_s[1]",
+        "less than or equal to 30",
+    ),
+    (
+        "glitch-count",
+        _yaml(lambda d: _set(d, "demonstrator.glitches", [1, 10**30])),
+        "demonstrator.glitches[1]",
+        "less than or equal to 10",
+    ),
+    (
+        "glitches-do-not-fit",
+        _yaml(lambda d: _set(d, "demonstrator.glitches", [1, 10])),
+        "demonstrator.glitches[1]",
+        "expected at most",
+    ),
+    (
+        "exponent-1000",
+        _yaml(
+            lambda d: {
+                **d,
+                "obstacles": [{**OBSTACLE, "shape": "superquadric", "exponents": [1000, 2, 2]}],
+            }
+        ),
+        "obstacles[0].exponents[0]",
+        "less than or equal to 10",
+    ),
+    ("dmp-K", _yaml(lambda d: _set(d, "learner.dmp.K", 1e308)), "learner.dmp.K", "1e+308"),
+    (
+        "sample-period",
+        _yaml(lambda d: _set(d, "demonstrator.sample_period_s", 1e-6)),
+        "demonstrator.sample_period_s",
+        "greater than or equal to 0.02",
+    ),
+    (
+        "too-many-samples",
+        _yaml(
+            lambda d: _set(
+                _set(d, "demonstrator.sample_period_s", 0.02),
+                "demonstrator.twist_duration_s",
+                [7.5, 25.0],
+            )
+        ),
+        "demonstrator.twist_duration_s[1]",
+        "at most 1000 samples",
+    ),
+    (
+        "twist-length",
+        _yaml(lambda d: _set(d, "learner.twist.length", 500)),
+        "learner.twist.length",
+        "at most 75",
+    ),
+    (
+        "beta-below-1",
+        _yaml(lambda d: _set(d, "learner.potentials.volume_dynamic.beta", 0.5)),
+        "learner.potentials.volume_dynamic.beta",
+        "greater than or equal to 1",
+    ),
+    ("long-name", _yaml(lambda d: _set(d, "name", "a" * 300)), "name", "(302 chars)"),
+    ("alias-bomb", (_BOMB + "description: *a8\n").encode(), "", "with the aliases expanded"),
+    ("deep-nesting", ("description: " + "[" * 5000 + "]" * 5000 + "\n").encode(), "", "deeper"),
+    ("recursive-alias", b"description: &a [*a]\n", "", "inside its own anchor"),
+    ("huge-file", b"# " + b"x" * 70_000 + b"\n", "", "more than 65536 bytes"),
+    (
+        "faucet-past-stop",
+        yaml.safe_dump(_set(FAUCET, "task.turn_deg", 120)).encode(),
+        "task.turn_deg",
+        "got 120; expected at most object.end_stop_deg 90",
+    ),
+    (
+        "thread-on-faucet",
+        yaml.safe_dump({**FAUCET, "thread": {"friction_torque_nm": 0.1}}).encode(),
+        "thread",
+        "a faucet turns without a thread",
+    ),
+    (
+        "duplicate-obstacle-names",
+        yaml.safe_dump({**FAUCET, "obstacles": FAUCET["obstacles"] * 2}).encode(),
+        "obstacles[1].name",
+        "got 'lamp' again; expected a name not used by obstacles[0]",
+    ),
+    (
+        "ellipsoid-exponents",
+        _yaml(lambda d: {**d, "obstacles": [{**OBSTACLE, "exponents": [2, 2, 2]}]}),
+        "obstacles[0].exponents",
+        "expected [1, 1, 1] for an ellipsoid",
+    ),
+]
+
+
+@pytest.mark.parametrize(
+    ("raw", "key", "words"), [h[1:] for h in HOSTILE], ids=[h[0] for h in HOSTILE]
+)
+def test_hostile_file_is_one_short_line_within_a_second(
+    tmp_path: Path, raw: bytes, key: str, words: str
+) -> None:
+    import time
+    import warnings
+
+    path = tmp_path / "hostile.yaml"
+    path.write_bytes(raw)
+    t0 = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a NumPy warning printed before the line fails here
+        with pytest.raises(ScenarioError) as info:
+            load_scenario(path)
+    assert time.perf_counter() - t0 < 1.0
+    msg = str(info.value)
+    assert msg.startswith(f"{path}: {key}: " if key else f"{path}: got "), msg
+    assert words in msg, msg
+    assert "\n" not in msg and len(msg) - len(str(path)) <= 300, msg
+    if key:
+        assert ": got " in msg and "; expected " in msg, msg
+
+
+def test_yaml_1_2_floats_are_numbers(tmp_path: Path) -> None:
+    """``1e-4`` is a float (YAML 1.1 readers take it for text), so strict numbers accept it."""
+    path = tmp_path / "f.yaml"
+    path.write_text(GOOD_TEXT + "checks:\n  ik_tolerance_m: 1e-4\n")
+    assert load_scenario(path).checks.ik_tolerance_m == 1e-4
