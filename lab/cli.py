@@ -329,6 +329,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "show":
             return _cmd_show(args)
         return _cmd_replay(args)
-    except (ScenarioError, InputError, *_demo_errors()) as exc:
+    except (ScenarioError, InputError) as exc:  # first: a refusal imports nothing more
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except _demo_errors() as exc:  # lab.demo imports SciPy: only looked up when needed
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -11,12 +11,12 @@ too. Any problem raises :class:`ScenarioError`, which names the file, the key pa
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
-from scipy.spatial.transform import Rotation
 
 from lab import catalog
 from lab.scenario_yaml import DocumentError, read_document, shorten
@@ -102,6 +102,8 @@ class Pose(_Model):
 
     def matrix(self) -> np.ndarray:
         """``T_base_frame`` as a 4x4 homogeneous matrix."""
+        from scipy.spatial.transform import Rotation  # not at import: a refusal stays quick
+
         T = np.eye(4)
         T[:3, :3] = Rotation.from_euler("xyz", self.rpy_deg, degrees=True).as_matrix()
         T[:3, 3] = self.position_m
@@ -454,11 +456,19 @@ class VolumeDynamicParams(_Model):
 class Potentials(_Model):
     """Hyperparameters of the five fields; the defaults are the paper's Table 2."""
 
-    point_static: PointStaticParams = Field(PointStaticParams(), description="Field 1.")
-    point_dynamic: PointDynamicParams = Field(PointDynamicParams(), description="Field 2.")
-    steering: SteeringParams = Field(SteeringParams(), description="Field 3.")
-    volume_static: VolumeStaticParams = Field(VolumeStaticParams(), description="Field 4.")
-    volume_dynamic: VolumeDynamicParams = Field(VolumeDynamicParams(), description="Field 5.")
+    point_static: PointStaticParams = Field(
+        PointStaticParams(), description="Field 1, the static point potential."
+    )
+    point_dynamic: PointDynamicParams = Field(
+        PointDynamicParams(), description="Field 2, the dynamic point potential."
+    )
+    steering: SteeringParams = Field(SteeringParams(), description="Field 3, the steering angle.")
+    volume_static: VolumeStaticParams = Field(
+        VolumeStaticParams(), description="Field 4, the static volume potential."
+    )
+    volume_dynamic: VolumeDynamicParams = Field(
+        VolumeDynamicParams(), description="Field 5, the dynamic volume potential."
+    )
 
     def as_dicts(self) -> dict[str, dict[str, float]]:
         return {k: dict(getattr(self, k).model_dump()) for k in type(self).model_fields}
@@ -698,6 +708,8 @@ class Scenario(_Model):
 
     def T_base_grasp(self) -> np.ndarray:
         """TCP pose at the grasp: on the axis at grip height, tool z along -axis, grasp yaw."""
+        from scipy.spatial.transform import Rotation
+
         T_obj = self.T_base_object()
         T = np.eye(4)
         T[:3, :3] = (
@@ -714,6 +726,8 @@ class Scenario(_Model):
         return T
 
     def T_base_start(self) -> np.ndarray:
+        from scipy.spatial.transform import Rotation
+
         T = np.eye(4)
         T[:3, :3] = (
             Rotation.from_euler("z", self.task.start.yaw_deg, degrees=True)
@@ -738,14 +752,36 @@ def catalogue_pitch_mm(kind: Any, size: Any) -> float | None:
     return None
 
 
-def _reach_problem(T_base_tcp: np.ndarray) -> str | None:
-    wrist = T_base_tcp[:3, 3] - T_base_tcp[:3, 2] * TCP_TO_A6_M
+def _object_axis(rpy_deg: tuple[float, float, float]) -> np.ndarray:
+    """The object's z axis in the base frame: column 3 of Rz(yaw) Ry(pitch) Rx(roll)."""
+    a, b, c = np.radians(rpy_deg)
+    x, y, z = math.sin(b) * math.cos(a), -math.sin(a), math.cos(b) * math.cos(a)
+    return np.array([math.cos(c) * x - math.sin(c) * y, math.sin(c) * x + math.cos(c) * y, z])
+
+
+def _reach_problem(tcp_m: np.ndarray, tool_z: np.ndarray) -> str | None:
+    wrist = tcp_m - tool_z * TCP_TO_A6_M
     d = float(np.linalg.norm(wrist - A2_POINT_M))
     if d > REACH_M:
         return f"wrist point {d:.3f} m from the A2 axis (reach {REACH_M} m)"
-    if T_base_tcp[2, 3] < 0.0:
+    if tcp_m[2] < 0.0:
         return "below the robot's mounting plane (z < 0)"
     return None
+
+
+def _reach_checks(sc: Scenario) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """(key, TCP position, tool z axis) of the pre-grasp and the start, without SciPy: the
+    pre-grasp is on the object axis at grip height plus ``pregrasp_height_m``, tool z along
+    -axis; at the start the tool points down. (Same poses as ``T_base_pregrasp`` and
+    ``T_base_start``; SciPy's import alone takes longer than a refusal may.)"""
+    axis = _object_axis(sc.object.pose.rpy_deg)
+    pregrasp = np.asarray(sc.object.pose.position_m) + axis * (
+        sc.grip_height_m + sc.task.pregrasp_height_m
+    )
+    return [
+        ("object.pose", pregrasp, -axis),
+        ("task.start.position_m", np.asarray(sc.task.start.position_m), np.array([0, 0, -1.0])),
+    ]
 
 
 _TAGS = ("bolt", "bottle_cap", "faucet")
@@ -836,11 +872,8 @@ def parse_scenario(data: Any, file: str | Path = "<scenario>") -> Scenario:
         sc = Scenario.model_validate(data)
     except ValidationError as exc:
         raise _error_from_validation(file, data, exc) from None
-    for key, T in (
-        ("object.pose", sc.T_base_pregrasp()),
-        ("task.start.position_m", sc.T_base_start()),
-    ):
-        problem = _reach_problem(T)
+    for key, tcp, tool_z in _reach_checks(sc):
+        problem = _reach_problem(tcp, tool_z)
         if problem:
             raise ScenarioError(file, key, f"pose outside the robot's reach: {problem}")
     return sc

@@ -8,9 +8,9 @@ duplicate keys are silently resolved to the last one. Each of these is refused h
 document is built, with one line saying what was found and what was expected:
 
 - the file is at most :data:`MAX_FILE_BYTES` long and UTF-8 (a UTF-8 byte-order mark is allowed);
-- nesting is at most :data:`MAX_DEPTH` levels, checked on the brackets in one linear pass and
-  then on the event stream (which PyYAML parses without recursion) before the recursive composer
-  runs;
+- nesting is at most :data:`MAX_DEPTH` levels, checked on the brackets in one linear pass
+  first (PyYAML's scanner is quadratic in bracket depth), then in the recursive composer, which
+  so stops long before Python's stack does;
 - the document, with every alias expanded, has at most :data:`MAX_NODES` values; counted on the
   composed node graph, where an alias is a shared node, so the count costs one visit per node;
 - no alias refers to a collection that contains it; every mapping key is plain text and appears
@@ -61,7 +61,19 @@ def shorten(value: Any, limit: int = SHOWN_CHARS) -> str:
 
 
 class _Loader(yaml.SafeLoader):
-    """The safe loader with YAML 1.2 floats (``1e-4``, ``6E3``) instead of YAML 1.1 text."""
+    """The safe loader with YAML 1.2 floats (``1e-4``, ``6E3``) instead of YAML 1.1 text, and a
+    depth limit in the (recursive) composer, so deep nesting stops before the stack does."""
+
+    _depth = 0
+
+    def compose_node(self, parent: Node | None, index: Any) -> Node:
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                raise DocumentError("", _too_deep(self.peek_event().start_mark.line + 1))
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
 
 
 _Loader.add_implicit_resolver(
@@ -172,17 +184,6 @@ def _too_deep(line: int) -> str:
     )
 
 
-def _check_depth(text: str) -> None:
-    depth = 0
-    for event in yaml.parse(text, Loader=_Loader):
-        if isinstance(event, yaml.CollectionStartEvent):
-            depth += 1
-            if depth > MAX_DEPTH:
-                raise DocumentError("", _too_deep(event.start_mark.line + 1))
-        elif isinstance(event, yaml.CollectionEndEvent):
-            depth -= 1
-
-
 def _children(node: Node) -> list[Node]:
     if isinstance(node, SequenceNode):
         return list(node.value)
@@ -252,7 +253,6 @@ def read_document(file: str | Path) -> Any:
     text = _decode(_read_bytes(Path(file)))
     _check_flow_depth(text)
     try:
-        _check_depth(text)
         loader = _Loader(text)
     except yaml.YAMLError as exc:
         raise DocumentError("", _yaml_problem(exc, text)) from None

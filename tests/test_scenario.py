@@ -417,3 +417,73 @@ def test_yaml_1_2_floats_are_numbers(tmp_path: Path) -> None:
     path = tmp_path / "f.yaml"
     path.write_text(GOOD_TEXT + "checks:\n  ik_tolerance_m: 1e-4\n")
     assert load_scenario(path).checks.ik_tolerance_m == 1e-4
+
+
+def _models(model: type, seen: set[type] | None = None) -> set[type]:
+    """Every schema class reachable from ``model`` through its fields' annotations."""
+    import typing
+
+    from pydantic import BaseModel
+
+    seen = set() if seen is None else seen
+    if model in seen:
+        return seen
+    seen.add(model)
+
+    def walk(tp: object) -> None:
+        if isinstance(tp, type) and issubclass(tp, BaseModel):
+            _models(tp, seen)
+        for arg in typing.get_args(tp):
+            walk(arg)
+
+    for f in model.model_fields.values():
+        walk(f.annotation)
+    return seen
+
+
+def test_every_schema_key_is_documented() -> None:
+    """The reference documentation of every key lives in the schema (``lab show`` and the
+    README point there), with its unit or range where it has one."""
+    from lab.scenario import Scenario
+
+    models = _models(Scenario)
+    assert len(models) >= 20
+    undocumented = [
+        f"{m.__name__}.{name}"
+        for m in models
+        for name, f in m.model_fields.items()
+        if not (f.description and len(f.description) > 10)
+    ]
+    assert undocumented == []
+
+
+@pytest.mark.parametrize("rpy", [(0, 0, 0), (10, -20, 30), (-170, 45, 95), (90, 0, -45)])
+def test_reach_check_uses_the_same_poses_as_the_stages(rpy: tuple[float, float, float]) -> None:
+    """The loader's SciPy-free reach check sees the pre-grasp and start the stages use."""
+    from lab.scenario import Scenario, _reach_checks
+
+    sc = Scenario.model_validate(_set(BASE, "object.pose.rpy_deg", list(rpy)))  # reach aside
+    (_, p, z), (_, ps, zs) = _reach_checks(sc)
+    T, Ts = sc.T_base_pregrasp(), sc.T_base_start()
+    np.testing.assert_allclose(p, T[:3, 3], atol=1e-12)
+    np.testing.assert_allclose(z, T[:3, 2], atol=1e-12)
+    np.testing.assert_allclose(ps, Ts[:3, 3], atol=1e-12)
+    np.testing.assert_allclose(zs, Ts[:3, 2], atol=1e-12)
+
+
+def test_refusing_a_file_imports_no_scipy(tmp_path: Path) -> None:
+    """Bad input is answered within a second: the CLI's scenario path does not import SciPy
+    (its import alone takes about a second on a loaded machine)."""
+    import subprocess
+    import sys
+
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(GOOD_TEXT.replace("seed: 30", "seed: -1"))
+    code = (
+        "import sys\nfrom lab import cli\n"
+        f"rc = cli.main(['run', {str(bad)!r}])\n"
+        "assert rc == 2, rc\nassert 'scipy' not in sys.modules, 'scipy imported'\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    assert done.stderr.count("\n") == 1 and done.stderr.startswith("error: ")

@@ -97,8 +97,12 @@ def _bases() -> list[dict[str, Any]]:
     return out
 
 
+#: libyaml's dumper when installed: the mutants are many, and the pure-Python one is slow.
+_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+
+
 def _dump(data: Any) -> str:
-    return yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
+    return yaml.dump(data, Dumper=_DUMPER, sort_keys=False, allow_unicode=True)
 
 
 # -- mutation operators: each returns (description, file bytes) ----------------------------------
