@@ -31,6 +31,11 @@ TCP_TO_A6_M = 0.259
 MAX_DEMO_SAMPLES = 1000
 MIN_TWIST_SAMPLES = 20
 MIN_APPROACH_SAMPLES = 10
+#: A DMP rollout integrates until its phase has decayed to 1e-8 (``DMP.settle_time``:
+#: tau ln(1e8) / alpha_x), one Python step per dt, six candidates per run; the defaults take
+#: 23 000 steps, this bound about 9x that (seconds, not the hours 1e-4 s steps of a 30 s
+#: approach with a slow phase would take).
+MAX_ROLLOUT_STEPS = 200_000
 #: A sensor glitch keeps 2 samples off both ends and needs a slot of 6 samples (lab.demo.noise).
 GLITCH_EDGE_SAMPLES = 6
 
@@ -314,8 +319,8 @@ class Demonstrator(_Model):
     )
     tremor_band_hz: tuple[Real(0.5, 30.0), Real(0.5, 30.0)] = Field(
         (6.0, 12.0),
-        description="[low, high] tremor frequency band, Hz, each in [0.5, 30] (the 120 Hz "
-        "physics grid resolves up to 60 Hz).",
+        description="[low, high] tremor frequency band, Hz, each in [0.5, 30] (the physics grid, "
+        "100 to 120 Hz, resolves up to 50 Hz).",
     )
     drift_mm: Real(0.0, 20.0) = Field(
         1.0, description="Largest slow drift over one demonstration, mm, in [0, 20]."
@@ -387,7 +392,8 @@ class DMPSettings(_Model):
     K: Real(1.0, 1e4) = Field(
         1050.0,
         description="Spring stiffness (1/s^2 before the time scaling; D = 2 sqrt(K)), in "
-        "[1, 1e4]; above that the explicit integration at dt stops following the spring.",
+        "[1, 1e4]: the spring is integrated exactly, but the potential fields' coupling is "
+        "explicit, and a stiffer spring needs a smaller dt to follow it.",
     )
     alpha_x: Real(0.5, 20.0) = Field(
         4.0,
@@ -396,8 +402,9 @@ class DMPSettings(_Model):
     )
     dt: Real(5e-4, 0.005) = Field(
         0.001,
-        description="Integration step of the DMP rollouts, s, in [0.0005, 0.005] (at most "
-        "60 000 steps per candidate for a 30 s approach; stable for K up to 1e4).",
+        description="Integration step of the DMP rollouts, s, in [0.0005, 0.005]. A rollout "
+        "runs until the phase decays to 1e-8, tau ln(1e8) / alpha_x, with tau the approach's "
+        f"duration: at most {MAX_ROLLOUT_STEPS} steps of dt.",
     )
     form: Literal["pastor", "ijspeert"] = Field(
         "pastor", description="pastor (paper Eq. 5) | ijspeert (the original forcing term)."
@@ -654,7 +661,19 @@ class Scenario(_Model):
                 )
         self._check_obstacle_names()
         self._check_twist_length()
+        self._check_rollout_steps()
         return self
+
+    def _check_rollout_steps(self) -> None:
+        dmp, tau = self.learner.dmp, self.demonstrator.approach_duration_s[1]
+        steps = round(tau * math.log(1e8) / dmp.alpha_x / dmp.dt)
+        if steps > MAX_ROLLOUT_STEPS:
+            raise _Problem(
+                "learner.dmp.dt",
+                f"got {dmp.dt:g}; expected a rollout of at most {MAX_ROLLOUT_STEPS} steps "
+                f"(demonstrator.approach_duration_s[1] {tau:g} s x ln(1e8) / alpha_x "
+                f"{dmp.alpha_x:g} / dt = {steps}): a larger dt or alpha_x, or a shorter approach",
+            )
 
     def _check_obstacle_names(self) -> None:
         first: dict[str, int] = {}

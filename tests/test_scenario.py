@@ -17,7 +17,7 @@ SCENARIOS = sorted(SCENARIO_DIR.glob("*.yaml"))
 BASE = load_scenario(SCENARIO_DIR / "bolt_m30_nylon.yaml").model_dump(mode="json")
 
 
-def test_the_seven_scenarios_exist() -> None:
+def test_the_shipped_scenarios_exist() -> None:
     names = {p.stem for p in SCENARIOS}
     assert {
         "bolt_m20_nylon",
@@ -27,6 +27,7 @@ def test_the_seven_scenarios_exist() -> None:
         "bolt_m30_nylon",
         "bottle_cap",
         "faucet_obstacle",
+        "bolt_m24_weak_grip",  # the one that must fail
     } <= names
 
 
@@ -348,6 +349,18 @@ HOSTILE = [
         _yaml(lambda d: _set(d, "learner.twist.length", 500)),
         "learner.twist.length",
         "at most 75",
+    ),
+    (
+        "endless-rollout",
+        _yaml(
+            lambda d: _set(
+                _set(d, "learner.dmp", {**d["learner"]["dmp"], "alpha_x": 0.5, "dt": 0.0005}),
+                "demonstrator.approach_duration_s",
+                [30.0, 30.0],
+            )
+        ),
+        "learner.dmp.dt",
+        "at most 200000 steps",
     ),
     (
         "beta-below-1",
