@@ -12,6 +12,7 @@ too. Any problem raises :class:`ScenarioError`, which names the file, the key pa
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -846,6 +847,8 @@ def _expected(msg: str) -> str:
     msg = msg.replace("String should have at most", "at most").replace(
         "Tuple should have at most", "at most"
     )
+    msg = re.sub(r"a valid dictionary or instance of \w+", "a mapping of keys", msg)
+    msg = msg.replace("a valid tuple", "a list").replace("a valid list", "a list")
     return msg[0].lower() + msg[1:] if msg else msg
 
 
