@@ -14,7 +14,7 @@ document is built, with one line saying what was found and what was expected:
 - the document, with every alias expanded, has at most :data:`MAX_NODES` values; counted on the
   composed node graph, where an alias is a shared node, so the count costs one visit per node;
 - no alias refers to a collection that contains it; every mapping key is plain text and appears
-  once in its mapping.
+  once in its mapping; no value is longer than :data:`MAX_SCALAR_CHARS` characters.
 
 Numbers like ``1e-4`` are floats, as in YAML 1.2 and JSON (PyYAML's YAML 1.1 reads them as text).
 """
@@ -35,6 +35,9 @@ MAX_FILE_BYTES = 64 * 1024
 MAX_DEPTH = 12
 #: The fully resolved scenario has about 150 values; obstacles add ten each.
 MAX_NODES = 5000
+#: No value of the schema is longer (a description has at most 200 characters); longer text
+#: is refused before it is converted (Python refuses ints of more than 4300 digits).
+MAX_SCALAR_CHARS = 1000
 #: Values and snippets quoted in messages are cut to about this many characters.
 SHOWN_CHARS = 60
 
@@ -222,6 +225,12 @@ def _check_keys(root: Node) -> None:
     stack: list[tuple[Node, str]] = [(root, "")]
     while stack:
         node, path = stack.pop()
+        if isinstance(node, ScalarNode) and len(node.value) > MAX_SCALAR_CHARS:
+            raise DocumentError(
+                path,
+                f"got a value of {len(node.value)} characters (line {node.start_mark.line + 1}); "
+                f"expected at most {MAX_SCALAR_CHARS}",
+            )
         if isinstance(node, SequenceNode):
             stack.extend((c, f"{path}[{i}]") for i, c in enumerate(node.value))
         elif isinstance(node, MappingNode):
@@ -231,10 +240,14 @@ def _check_keys(root: Node) -> None:
                     stack.append((v, path))
                     continue
                 if not isinstance(k, ScalarNode) or k.tag != _STR_TAG:
-                    shown = shorten(k.value) if isinstance(k, ScalarNode) else "a collection"
+                    shown = (
+                        f"the key {shorten(k.value)}"
+                        if isinstance(k, ScalarNode)
+                        else "a list or mapping as a key"
+                    )
                     raise DocumentError(
                         path,
-                        f"got the key {shown} (line {k.start_mark.line + 1}); expected a text key",
+                        f"got {shown} (line {k.start_mark.line + 1}); expected a text key",
                     )
                 sub = f"{path}.{k.value}" if path else str(k.value)
                 line = k.start_mark.line + 1
@@ -270,5 +283,9 @@ def read_document(file: str | Path) -> Any:
         return loader.construct_document(node)
     except yaml.YAMLError as exc:
         raise DocumentError("", _yaml_problem(exc, text)) from None
+    except DocumentError:
+        raise
+    except (ValueError, OverflowError) as exc:  # a scalar PyYAML resolved but cannot convert
+        raise DocumentError("", f"got a value that cannot be read ({shorten(str(exc))})") from None
     finally:
         loader.dispose()

@@ -368,6 +368,7 @@ HOSTILE = [
         "learner.potentials.volume_dynamic.beta",
         "greater than or equal to 1",
     ),
+    ("huge-integer", GOOD_TEXT.replace("seed: 30", "seed: " + "9" * 5000).encode(), "seed", "5000"),
     ("long-name", _yaml(lambda d: _set(d, "name", "a" * 300)), "name", "(302 chars)"),
     ("alias-bomb", (_BOMB + "description: *a8\n").encode(), "", "with the aliases expanded"),
     ("deep-nesting", ("description: " + "[" * 5000 + "]" * 5000 + "\n").encode(), "", "deeper"),

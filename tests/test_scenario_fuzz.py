@@ -152,6 +152,15 @@ def _bool_for_number(rnd: random.Random, data: dict[str, Any]) -> tuple[str, byt
     return f"{'.'.join(map(str, path))} = {value}", _dump(data).encode()
 
 
+def _long_number(rnd: random.Random, data: dict[str, Any]) -> tuple[str, bytes]:
+    """A number of thousands of digits (Python refuses to convert more than 4300)."""
+    path = rnd.choice(_numeric_paths(data))
+    _get_parent(data, path)[path[-1]] = "PLACEHOLDER"
+    digits = "9" * rnd.choice([400, 5000, 20000]) + rnd.choice(["", ".5"])
+    text = _dump(data).replace("PLACEHOLDER", digits, 1)
+    return f"{'.'.join(map(str, path))} = {len(digits)} digits", text.encode()
+
+
 def _duplicate_line(rnd: random.Random, data: dict[str, Any]) -> tuple[str, bytes]:
     lines = _dump(data).splitlines()
     keyed = [i for i, ln in enumerate(lines) if ":" in ln and not ln.lstrip().startswith("-")]
@@ -242,6 +251,7 @@ MUTATIONS: list[tuple[Callable[[random.Random, dict[str, Any]], tuple[str, bytes
     (_non_finite, True),
     (_non_finite, True),
     (_bool_for_number, True),
+    (_long_number, False),
     (_duplicate_line, True),
     (_bad_bytes, False),
     (_alias_bomb, True),
