@@ -287,7 +287,12 @@ def _cmd_list() -> int:
 def _cmd_show(args: argparse.Namespace) -> int:
     from lab.scenario_show import resolved_yaml
 
-    sys.stdout.write(resolved_yaml(args.file, seed=args.seed))
+    text = resolved_yaml(args.file, seed=args.seed)
+    try:
+        sys.stdout.write(text)
+        sys.stdout.flush()
+    except BrokenPipeError:  # `lab show FILE | head`: the reader has seen enough
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
     return 0
 
 
