@@ -47,6 +47,12 @@ def _parser() -> argparse.ArgumentParser:
 
     sub.add_parser("list", help="list the scenarios with a one-line description")
 
+    show = sub.add_parser(
+        "show", help="print a scenario fully resolved, each value with its source (file|default)"
+    )
+    show.add_argument("file", type=Path, metavar="SCENARIO.yaml")
+    show.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
+
     demos = sub.add_parser("demos", help="write a scenario's demonstrations to files")
     demos.add_argument("scenarios", nargs="+", type=Path, metavar="SCENARIO.yaml")
     demos.add_argument("--out", type=Path, required=True, metavar="DIR")
@@ -275,6 +281,18 @@ def _cmd_list() -> int:
     return 0
 
 
+def _cmd_show(args: argparse.Namespace) -> int:
+    from lab.scenario_show import resolved_yaml
+
+    text = resolved_yaml(args.file, seed=args.seed)
+    try:
+        sys.stdout.write(text)
+        sys.stdout.flush()
+    except BrokenPipeError:  # `lab show FILE | head`: the reader has seen enough
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    return 0
+
+
 def _cmd_demos(args: argparse.Namespace) -> int:
     """Write each scenario's scripted demonstrations (``lab.demo.cli`` owns the command).
 
@@ -318,7 +336,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         with sigterm_interrupts():
             return _command(args)
-    except (ScenarioError, InputError, *_demo_errors()) as exc:
+    except (ScenarioError, InputError) as exc:  # first: a refusal imports nothing more
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except _demo_errors() as exc:  # lab.demo imports SciPy: only looked up when needed
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
@@ -336,4 +357,6 @@ def _command(args: argparse.Namespace) -> int:
         return _cmd_run(args)
     if args.command == "demos":
         return _cmd_demos(args)
+    if args.command == "show":
+        return _cmd_show(args)
     return _cmd_replay(args)
