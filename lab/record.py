@@ -46,7 +46,7 @@ import rerun.urdf as rru
 from rerun.chunk import RrdReader
 from scipy.spatial.transform import Rotation
 
-from lab.paths import ROBOT_URDF
+from lab.models.robot import robot_description
 
 __all__ = [
     "METHOD_COLORS",
@@ -218,12 +218,13 @@ def blueprint(data: RecordingData) -> rrb.Blueprint:
 
 
 def _urdf_prefix() -> str:
-    return "/" + rru.UrdfTree.from_file_path(ROBOT_URDF).name
+    return "/" + rru.UrdfTree.from_file_path(robot_description().urdf).name
 
 
 def _log_robot(rec: rr.RecordingStream, motion: JointMotion | None) -> None:
-    rec.log_file_from_path(ROBOT_URDF, static=True)
-    tree = rru.UrdfTree.from_file_path(ROBOT_URDF)
+    urdf = robot_description().urdf
+    rec.log_file_from_path(urdf, static=True)
+    tree = rru.UrdfTree.from_file_path(urdf)
     rec.log(
         "robot/base",
         rr.Transform3D(parent_frame="tf#/", child_frame=tree.root_link().name),
@@ -235,7 +236,7 @@ def _log_robot(rec: rr.RecordingStream, motion: JointMotion | None) -> None:
     for j, name in enumerate(motion.names):
         joint = tree.get_joint_by_name(name)
         if joint is None:
-            raise ValueError(f"joint {name!r} is not in {ROBOT_URDF.name}")
+            raise ValueError(f"joint {name!r} is not in {urdf.name}")
         cols = joint.compute_transform_columns(values[:, j].tolist(), clamp=False)
         rec.send_columns(f"robot/joints/{name}", indexes=[_time(motion.t)], columns=cols)
 

@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass, field
 
 from lab.exec.figures import ExecutionFigures
+from lab.models.robot import robot_description
 from lab.scenario import Scenario
 
 #: A force-limited drive at ≥ this fraction of its data-sheet torque counts as saturated: the
@@ -20,7 +21,6 @@ from lab.scenario import Scenario
 TORQUE_SATURATION = 0.99
 #: The grip counts as reached at this fraction of the commanded pad force.
 GRIP_FORCE_FRACTION = 0.9
-JOINT_NAMES = tuple(f"A{i}" for i in range(1, 8))
 
 
 @dataclass(frozen=True)
@@ -96,7 +96,7 @@ def judge(scenario: Scenario, figures: ExecutionFigures) -> Verdict:
 
 def _joint_failures(f: ExecutionFigures) -> list[str]:
     out: list[str] = []
-    for i, name in enumerate(JOINT_NAMES):
+    for i, name in enumerate(robot_description().axis_names):
         lo, hi = f.joint_lower_deg[i], f.joint_upper_deg[i]
         if not (f.joint_min_deg[i] >= lo and f.joint_max_deg[i] <= hi):
             out.append(

@@ -259,7 +259,7 @@ def check_candidates(
         model = base_model
     scene = build_scene(scenario, static_bodies)
     kinds = dict(zip(scene.names, scene.kinds, strict=True))
-    limits = JointLimits.from_urdf()
+    limits = JointLimits.from_robot()
     methods = list(candidates)
     if not methods:
         return {}

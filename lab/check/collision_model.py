@@ -20,10 +20,10 @@ import fcl
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from lab.models.robot import robot_description
 from lab.paths import ROBOT_URDF
 
 __all__ = [
-    "ARM_JOINTS",
     "Body",
     "Primitive",
     "RobotCollisionModel",
@@ -32,9 +32,6 @@ __all__ = [
     "parse_urdf",
 ]
 
-ARM_JOINTS: tuple[str, ...] = tuple(f"iiwa_joint_{i}" for i in range(1, 8))
-TCP_LINK = "tcp"
-FINGER_JOINTS: tuple[str, ...] = ("finger_joint_left", "finger_joint_right")
 SHAPES = ("box", "cylinder", "capsule", "sphere", "ellipsoid", "convex", "mesh")
 
 
@@ -173,7 +170,10 @@ class UrdfLink:
 
 @dataclass(frozen=True, eq=False)
 class UrdfJoint:
-    """A URDF joint: origin ``T_parent_joint`` (4x4), unit axis (3,), limits (rad, rad/s, Nm)."""
+    """A URDF joint's kinematics: origin ``T_parent_joint`` (4x4) and unit axis (3,).
+
+    Its limits are the robot description's (:mod:`lab.models.robot`), not repeated here.
+    """
 
     name: str
     type: str
@@ -181,10 +181,6 @@ class UrdfJoint:
     child: str
     T_parent_joint: np.ndarray
     axis: np.ndarray
-    lower: float
-    upper: float
-    velocity: float
-    effort: float
 
 
 def _floats(text: str | None, default: str) -> list[float]:
@@ -245,7 +241,6 @@ def parse_urdf(path: str | Path = ROBOT_URDF) -> tuple[dict[str, UrdfLink], list
         links[name] = UrdfLink(name, tuple(bodies))
     joints: list[UrdfJoint] = []
     for j in root.findall("joint"):
-        lim = j.find("limit")
         axis = np.asarray(
             _floats(j.find("axis").get("xyz") if j.find("axis") is not None else None, "1 0 0")
         )
@@ -257,10 +252,6 @@ def parse_urdf(path: str | Path = ROBOT_URDF) -> tuple[dict[str, UrdfLink], list
                 child=j.find("child").get("link", ""),  # type: ignore[union-attr]
                 T_parent_joint=_origin(j.find("origin")),
                 axis=axis / np.linalg.norm(axis),
-                lower=float(lim.get("lower", "0")) if lim is not None else 0.0,
-                upper=float(lim.get("upper", "0")) if lim is not None else 0.0,
-                velocity=float(lim.get("velocity", "inf")) if lim is not None else np.inf,
-                effort=float(lim.get("effort", "inf")) if lim is not None else np.inf,
             )
         )
     return links, joints
@@ -295,15 +286,14 @@ class RobotCollisionModel:
         if len(roots) != 1:
             raise ValueError(f"URDF must have one root link, got {roots}")
         self.root = roots[0]
-        self.arm_joints = tuple(next(j for j in joints if j.name == n) for n in ARM_JOINTS)
-        self.lower = np.array([j.lower for j in self.arm_joints])
-        self.upper = np.array([j.upper for j in self.arm_joints])
-        self.max_speed = np.array([j.velocity for j in self.arm_joints])
-        self.max_torque = np.array([j.effort for j in self.arm_joints])
+        self.robot = robot_description(self._urdf)
+        by_name = {j.name: j for j in joints}
+        self.arm_joints = tuple(by_name[n] for n in self.robot.arm_joints)
+        self.lower, self.upper = self.robot.lower, self.robot.upper
         fixed: dict[str, float] = {}
-        for j in joints:
-            if j.name in FINGER_JOINTS:
-                fixed[j.name] = j.upper if finger_position_m is None else float(finger_position_m)
+        opening = self.robot.finger_stroke_m if finger_position_m is None else finger_position_m
+        for name in self.robot.finger_joints:
+            fixed[name] = float(opening)
         # Links in topological order (parent before child).
         order: list[str] = [self.root]
         pending = list(joints)
@@ -323,7 +313,7 @@ class RobotCollisionModel:
         self._build_arm_steps()
         bodies = [b for name in order for b in links[name].collisions]
         if held_object is not None:
-            bodies.append(replace(held_object, parent=TCP_LINK))
+            bodies.append(replace(held_object, parent=self.robot.tcp_link))
         self.bodies: tuple[Body, ...] = tuple(bodies)
         self.body_names = tuple(b.name for b in self.bodies)
         self._body_link = np.array([self._link_index[b.parent] for b in self.bodies])
@@ -424,7 +414,7 @@ class RobotCollisionModel:
         after A7 into a tail, so the TCP pose and Jacobian cost 7 small matmuls (the IK hot loop).
         """
         path: list[UrdfJoint] = []
-        link = TCP_LINK
+        link = self.robot.tcp_link
         while link != self.root:
             j = self._joint_of[link]
             path.append(j)

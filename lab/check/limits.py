@@ -2,21 +2,19 @@
 
 Why here and not in the simulator: PyBullet neither enforces URDF velocity limits under
 POSITION_CONTROL nor treats joint limits as hard stops (DESIGN.md section 6), so a plan must be
-proven inside them before it is executed. The limits are read from the URDF (the data sheet's
-±170/120/170/120/170/120/175° and 98/98/100/130/140/180/180 °/s); the data sheet gives no
-acceleration limits, so accelerations are measured and only checked when a limit is supplied.
+proven inside them before it is executed. The limits are the robot description's
+(:mod:`lab.models.robot`, read from the URDF); the data sheet gives no acceleration limits, so
+accelerations are measured and only checked when a limit is supplied.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
-from lab.check.collision_model import ARM_JOINTS, parse_urdf
-from lab.paths import ROBOT_URDF
+from lab.models.robot import RobotDescription, robot_description
 
 __all__ = ["JointLimits", "LimitReport", "check_limits", "joint_rates"]
 
@@ -40,17 +38,10 @@ class JointLimits:
     max_accel: np.ndarray | None = None
 
     @classmethod
-    def from_urdf(cls, path: str | Path = ROBOT_URDF) -> JointLimits:
-        """Read the arm joints' ``<limit>`` tags (lower, upper, velocity)."""
-        _, joints = parse_urdf(path)
-        by = {j.name: j for j in joints}
-        arm = [by[n] for n in ARM_JOINTS]
-        return cls(
-            names=tuple(f"A{i + 1}" for i in range(len(arm))),
-            lower=np.array([j.lower for j in arm]),
-            upper=np.array([j.upper for j in arm]),
-            max_speed=np.array([j.velocity for j in arm]),
-        )
+    def from_robot(cls, robot: RobotDescription | None = None) -> JointLimits:
+        """The arm's position and speed limits (default: the lab's robot)."""
+        robot = robot_description() if robot is None else robot
+        return cls(robot.axis_names, robot.lower, robot.upper, robot.max_speed)
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pybullet as pb
-from scipy.spatial.transform import Rotation
 
 from lab.sim.robot import RobotModel, load_robot
 
@@ -160,9 +159,3 @@ def _score(res: IKResult) -> float:
     return (
         res.position_error_m + 0.1 * res.orientation_error_rad + (0.0 if res.within_limits else 1.0)
     )
-
-
-def tool_orientation(yaw_rad: float = 0.0) -> np.ndarray:
-    """Tool pointing down, rotated by ``yaw_rad`` about the base z axis (xyzw)."""
-    r = Rotation.from_euler("z", yaw_rad) * Rotation.from_quat([1.0, 0.0, 0.0, 0.0])
-    return r.as_quat()

@@ -1,7 +1,7 @@
-"""The iiwa 7 R800 + gripper as loaded in a PyBullet client: joint indices, limits, TCP link.
+"""The iiwa 7 R800 + gripper as loaded in a PyBullet client: joint and link indices.
 
-The data sheet lives in the URDF (generated from ``urdf/tools/make_iiwa7.py``); this module reads
-it back once per client so every stage uses the same numbers.
+The names and limits come from the one robot description (:mod:`lab.models.robot`); this module
+only finds the PyBullet indices of those names in one client.
 """
 
 from __future__ import annotations
@@ -11,18 +11,12 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 
-from lab.paths import ROBOT_URDF
-
-ARM_JOINTS = tuple(f"iiwa_joint_{i}" for i in range(1, 8))
-FINGER_JOINTS = ("finger_joint_left", "finger_joint_right")
-TCP_LINK = "tcp"
-#: Tool pointing straight down (TCP z along world -z), as a base-frame quaternion (xyzw).
-TOOL_DOWN_XYZW = (1.0, 0.0, 0.0, 0.0)
+from lab.models.robot import RobotDescription, robot_description
 
 
 @dataclass(frozen=True)
 class RobotModel:
-    """Indices and limits of one loaded robot (arrays are over the 7 arm joints, SI units)."""
+    """Indices of one loaded robot, and its description (limits over the 7 arm joints, SI)."""
 
     client: int
     body: int
@@ -30,12 +24,31 @@ class RobotModel:
     fingers: tuple[int, int]
     tcp: int
     link_names: dict[int, str]
-    lower: np.ndarray
-    upper: np.ndarray
-    max_speed: np.ndarray
-    max_torque: np.ndarray
-    finger_stroke: float
-    finger_force: float
+    description: RobotDescription
+
+    @property
+    def lower(self) -> np.ndarray:
+        return self.description.lower
+
+    @property
+    def upper(self) -> np.ndarray:
+        return self.description.upper
+
+    @property
+    def max_speed(self) -> np.ndarray:
+        return self.description.max_speed
+
+    @property
+    def max_torque(self) -> np.ndarray:
+        return self.description.max_torque
+
+    @property
+    def finger_stroke(self) -> float:
+        return self.description.finger_stroke_m
+
+    @property
+    def finger_force(self) -> float:
+        return self.description.finger_force_n
 
     def set_arm(self, q: np.ndarray) -> None:
         """Reset the arm joints (kinematic; only for set-up, never mid-episode)."""
@@ -56,36 +69,27 @@ class RobotModel:
 
 def load_robot(client: int, fixed_base: bool = True) -> RobotModel:
     """Load the robot URDF at the origin of ``client`` and index its joints by name."""
+    desc = robot_description()
     body = pb.loadURDF(
-        str(ROBOT_URDF),
+        str(desc.urdf),
         basePosition=(0, 0, 0),
         useFixedBase=fixed_base,
         flags=pb.URDF_USE_INERTIA_FROM_FILE,
         physicsClientId=client,
     )
     by_name: dict[str, int] = {}
-    link_names: dict[int, str] = {-1: "iiwa_link_0"}
-    infos = {}
+    link_names: dict[int, str] = {-1: desc.base_link}
     for j in range(pb.getNumJoints(body, physicsClientId=client)):
         info = pb.getJointInfo(body, j, physicsClientId=client)
         by_name[info[1].decode()] = j
         link_names[j] = info[12].decode()
-        infos[j] = info
-    arm = tuple(by_name[n] for n in ARM_JOINTS)
-    fingers = (by_name[FINGER_JOINTS[0]], by_name[FINGER_JOINTS[1]])
-    tcp = next(j for j, n in link_names.items() if n == TCP_LINK)
-    f0 = infos[fingers[0]]
+    f_left, f_right = desc.finger_joints
     return RobotModel(
         client=client,
         body=body,
-        arm=arm,
-        fingers=fingers,
-        tcp=tcp,
+        arm=tuple(by_name[n] for n in desc.arm_joints),
+        fingers=(by_name[f_left], by_name[f_right]),
+        tcp=next(j for j, n in link_names.items() if n == desc.tcp_link),
         link_names=link_names,
-        lower=np.array([infos[j][8] for j in arm]),
-        upper=np.array([infos[j][9] for j in arm]),
-        max_speed=np.array([infos[j][11] for j in arm]),
-        max_torque=np.array([infos[j][10] for j in arm]),
-        finger_stroke=float(f0[9]),
-        finger_force=float(f0[10]),
+        description=desc,
     )

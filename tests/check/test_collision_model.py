@@ -8,6 +8,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from lab.check.collision_model import RobotCollisionModel, parse_urdf
+from lab.models.robot import robot_description
 
 MODEL = RobotCollisionModel()
 
@@ -25,10 +26,11 @@ def test_urdf_bodies_are_the_primitives_of_the_urdf() -> None:
     assert len(joints) == 11 and "tcp" in links
 
 
-def test_speeds_and_limits_read_from_the_urdf_are_the_data_sheet() -> None:
-    assert np.allclose(np.degrees(MODEL.max_speed), [98, 98, 100, 130, 140, 180, 180])
-    assert np.allclose(np.degrees(MODEL.upper), [170, 120, 170, 120, 170, 120, 175])
-    assert np.allclose(MODEL.lower, -MODEL.upper)
+def test_the_model_flies_the_robot_descriptions_chain() -> None:
+    robot = robot_description()
+    assert tuple(j.name for j in MODEL.arm_joints) == robot.arm_joints
+    assert MODEL.lower is robot.lower and MODEL.upper is robot.upper
+    assert robot.tcp_link in MODEL.link_order
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2], ids=lambda s: f"seed{s}")

@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from lab.check.limits import JointLimits, check_limits
+from lab.models.robot import robot_description
 
-LIMITS = JointLimits.from_urdf()
+LIMITS = JointLimits.from_robot()
 MARGIN = math.radians(2.0)
 
 
@@ -19,10 +20,12 @@ def _path(n: int = 101, duration: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
     return t, q
 
 
-def test_limits_are_the_data_sheet() -> None:
+def test_limits_are_the_robot_descriptions() -> None:
+    robot = robot_description()
     assert LIMITS.names == ("A1", "A2", "A3", "A4", "A5", "A6", "A7")
-    assert np.allclose(np.degrees(LIMITS.max_speed), [98, 98, 100, 130, 140, 180, 180])
-    assert np.allclose(np.degrees(LIMITS.upper), [170, 120, 170, 120, 170, 120, 175])
+    for mine, theirs in ((LIMITS.lower, robot.lower), (LIMITS.upper, robot.upper),
+                         (LIMITS.max_speed, robot.max_speed)):  # fmt: skip
+        np.testing.assert_array_equal(mine, theirs)
 
 
 def test_a_quiet_path_passes() -> None:

@@ -1,20 +1,17 @@
-"""The iiwa 7 R800 URDF against its data sheet (DESIGN.md section 5) and IK on Table 1 targets."""
+"""The robot as PyBullet loads it: data-sheet heights, the description's limits, IK on Table 1."""
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterator
 
 import numpy as np
 import pybullet as pb
 import pytest
 
-from lab.sim.ik import IKSolver, orientation_error, tool_orientation
+from lab.models.robot import robot_description
+from lab.sim.ik import IKSolver, orientation_error
 from lab.sim.robot import RobotModel, load_robot
 
-LIMITS_DEG = (170, 120, 170, 120, 170, 120, 175)
-SPEEDS_DEG_S = (98, 98, 100, 130, 140, 180, 180)
-TORQUES_NM = (176, 176, 110, 110, 110, 40, 40)
 AXES = ((0, 0, 1), (0, 1, 0), (0, 0, 1), (0, -1, 0), (0, 0, 1), (0, 1, 0), (0, 0, 1))
 #: The paper's Table 1 target points [mm].
 TABLE1_MM = (
@@ -69,24 +66,27 @@ def test_tcp_is_133_mm_below_the_flange(robot: RobotModel) -> None:
 
 
 @pytest.mark.parametrize("i", range(7), ids=[f"A{i + 1}" for i in range(7)])
-def test_urdf_limits_equal_the_data_sheet(robot: RobotModel, i: int) -> None:
-    assert robot.lower[i] == pytest.approx(-math.radians(LIMITS_DEG[i]), abs=1e-9)
-    assert robot.upper[i] == pytest.approx(math.radians(LIMITS_DEG[i]), abs=1e-9)
-    assert robot.max_speed[i] == pytest.approx(math.radians(SPEEDS_DEG_S[i]), abs=1e-9)
-    assert robot.max_torque[i] == pytest.approx(TORQUES_NM[i])
+def test_pybullet_reads_the_descriptions_limits(robot: RobotModel, i: int) -> None:
+    """PyBullet parses the URDF itself: its limits must be the description's, bit for bit."""
     info = pb.getJointInfo(robot.body, robot.arm[i], physicsClientId=robot.client)
+    assert info[1].decode() == robot.description.arm_joints[i]
+    assert (info[8], info[9]) == (robot.lower[i], robot.upper[i])
+    assert (info[11], info[10]) == (robot.max_speed[i], robot.max_torque[i])
     assert info[13] == AXES[i]
 
 
-def test_gripper_data_sheet(robot: RobotModel) -> None:
-    assert 2 * robot.finger_stroke == pytest.approx(0.085)
-    assert robot.finger_force == pytest.approx(235.0)
+def test_pybullet_reads_the_descriptions_gripper(robot: RobotModel) -> None:
+    for j, name in zip(robot.fingers, robot.description.finger_joints, strict=True):
+        info = pb.getJointInfo(robot.body, j, physicsClientId=robot.client)
+        assert info[1].decode() == name
+        assert (info[9], info[10]) == (robot.finger_stroke, robot.finger_force)
+    assert robot.link_names[robot.tcp] == "tcp"
 
 
 @pytest.mark.parametrize("target_mm", TABLE1_MM, ids=[f"T{i + 1}" for i in range(4)])
 def test_ik_reaches_table1_targets_tool_down(ik: IKSolver, target_mm: tuple) -> None:
     p = np.array(target_mm) / 1000.0
-    q = tool_orientation()
+    q = robot_description().tool_down()
     res = ik.solve(p, q)
     assert res.within_limits
     assert np.all(res.q >= ik.robot.lower) and np.all(res.q <= ik.robot.upper)

@@ -1,0 +1,1 @@
+"""What the lab simulates, as data sheets: the robot (``lab.models.robot``)."""
