@@ -69,7 +69,7 @@ def main() -> None:
         cands = _candidates(sc, inflation)
         quat = Rotation.from_matrix(sc.T_base_start()[:3, :3]).as_quat()
         with IKSolver() as ik:
-            from lab.check import check_candidates, select  # timed cold below
+            from lab.check import check_candidates, select_candidate  # timed cold below
 
             t0 = time.perf_counter()
             checks = check_candidates(sc, cands, quat, ik)
@@ -79,7 +79,7 @@ def main() -> None:
                 t0 = time.perf_counter()
                 checks = check_candidates(sc, cands, quat, ik)
                 warm.append(time.perf_counter() - t0)
-    sel = select(checks)
+    sel = select_candidate(checks)
     out = {
         "bench": "check",
         "scenario": sc.name,

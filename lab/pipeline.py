@@ -33,7 +33,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from lab import report as rep
-from lab.check import check_candidates, select
+from lab.check import check_candidates, select_candidate
 from lab.demo.demonstrator import demonstrate
 from lab.execute import ExecutionPlan, execute
 from lab.learn import (
@@ -398,7 +398,7 @@ def _check(st: _State, ik: Any) -> None:
         static_bodies=st.world_geometry,  # the checker skips the world's obstacle copies
         q_start=st.q_start,
     )
-    sel = select(checks)
+    sel = select_candidate(checks)
     st.checks, st.selection = checks, sel
     a = st.report["approach"]
     for c in a["candidates"]:

@@ -7,14 +7,14 @@ URDF link names without the ``iiwa_`` prefix (``link_5``, ``gripper_base``, ``fi
 scene bodies keep their scenario / world names (``lamp``, ``fixture``).
 
 Entry points: :func:`check_candidates` (one :class:`CandidateCheck` per method) and
-:func:`select` (a :class:`Selection`).
+:func:`select_candidate` (a :class:`Selection`).
 """
 
 from lab.check.checker import CandidateCheck, check_candidates, resample_candidate
 from lab.check.collision_model import Body, Primitive, RobotCollisionModel, parse_urdf
 from lab.check.limits import JointLimits, check_limits
 from lab.check.scene import Scene, StaticBody, build_scene
-from lab.check.select import Selection, select
+from lab.check.selection import Selection, select_candidate
 
 __all__ = [
     "Body",
@@ -30,5 +30,5 @@ __all__ = [
     "check_limits",
     "parse_urdf",
     "resample_candidate",
-    "select",
+    "select_candidate",
 ]

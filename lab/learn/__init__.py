@@ -17,7 +17,6 @@ from lab.learn.cartesian_dmp import QuaternionDMP
 from lab.learn.dmp import DMP, DMPRollout
 from lab.learn.dtw import align_to_reference, dtw_path
 from lab.learn.gmm import GaussianMixtureModel, select_by_bic
-from lab.learn.gmr import gmr
 from lab.learn.potentials import (
     METHODS,
     FieldSum,
@@ -30,6 +29,7 @@ from lab.learn.potentials import (
     make_field,
 )
 from lab.learn.preprocess import SpikeResult, equidistant_delete, remove_spikes, unwrap_angles
+from lab.learn.regression import gmr
 from lab.learn.transfer import matrices_to_poses, poses_to_matrices, transfer_rigid
 from lab.learn.twist import TwistSkill, learn_twist
 

@@ -33,8 +33,8 @@ import numpy as np
 
 from lab.learn.dtw import align_to_reference
 from lab.learn.gmm import _rng, select_by_bic
-from lab.learn.gmr import gmr
 from lab.learn.preprocess import equidistant_delete, remove_spikes, unwrap_angles
+from lab.learn.regression import gmr
 
 __all__ = ["TwistSkill", "learn_twist", "smoothness"]
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from lab.check import check_candidates, select
+from lab.check import check_candidates, select_candidate
 from lab.paths import SCENARIO_DIR
 from lab.scenario import Obstacle, load_scenario
 
@@ -57,7 +57,7 @@ def test_straight_path_through_the_lamp_is_flagged_and_a_detour_selected(faucet,
     assert high.min_clearance_m >= faucet.checks.clearance_margin_m
     assert high.reachable and high.ik_max_residual_m < faucet.checks.ik_tolerance_m
     assert high.q.shape == (faucet.checks.waypoints, 7) and high.t.shape == (200,)
-    sel = select(checks)
+    sel = select_candidate(checks)
     assert sel.method == "high" and sel.ties == []
 
 
@@ -71,7 +71,7 @@ def test_an_obstacle_on_every_route_gives_no_feasible_candidate(faucet, ik) -> N
     cands = {m: _detour(blocked, lift, name=m) for m, lift in [("none", 0.0), ("high", 0.15)]}
     checks = check_candidates(blocked, cands, _down(blocked), ik)
     assert not any(c.feasible for c in checks.values())
-    sel = select(checks)
+    sel = select_candidate(checks)
     assert sel.method is None
     assert sel.reasons[0] == "no feasible candidate"
     assert all("obstacle 'wall'" in r for r in sel.reasons[1:])

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from lab.check import check_candidates, select
+from lab.check import check_candidates, select_candidate
 from lab.learn.approach import plan_candidates
 from lab.learn.dmp import DMP
 from lab.learn.potentials import METHODS, Superquadric
@@ -67,7 +67,7 @@ def test_plain_dmp_is_flagged_as_colliding_with_the_lamp(faucet_checks) -> None:
 
 def test_selection_is_the_feasible_candidate_with_the_smallest_error(faucet_checks) -> None:
     _, checks = faucet_checks
-    sel = select(checks)
+    sel = select_candidate(checks)
     feasible = {m: c.error_m for m, c in checks.items() if c.feasible}
     if feasible:
         assert sel.method == min(feasible, key=feasible.get)
@@ -107,6 +107,6 @@ def test_with_the_tool_envelope_a_field_is_feasible_and_the_smallest_error_wins(
     assert not checks["none"].feasible and not checks["none"].collision_free
     feasible = {m: c.error_m for m, c in checks.items() if c.feasible}
     assert feasible, {m: c.reasons for m, c in checks.items()}
-    sel = select(checks)
+    sel = select_candidate(checks)
     assert sel.method == min(feasible, key=feasible.get)
     assert checks[sel.method].min_clearance_m >= 0.01

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from lab.learn.gmm import GaussianMixtureModel, select_by_bic
-from lab.learn.gmr import gmr
+from lab.learn.regression import gmr
 
 
 @pytest.fixture(scope="module")

@@ -13,7 +13,7 @@ from typing import Any
 
 from lab.learn.potentials import METHODS
 
-__all__ = ["METHOD_ORDER", "TIE_TOL_M", "Selection", "select"]
+__all__ = ["METHOD_ORDER", "TIE_TOL_M", "Selection", "select_candidate"]
 
 #: The paper's method order (DESIGN.md section 8 names), used only to break ties.
 METHOD_ORDER: tuple[str, ...] = METHODS
@@ -35,7 +35,7 @@ def _order(name: str) -> tuple[int, str]:
     return (METHOD_ORDER.index(name) if name in METHOD_ORDER else len(METHOD_ORDER), name)
 
 
-def select(checks: Mapping[str, Any]) -> Selection:
+def select_candidate(checks: Mapping[str, Any]) -> Selection:
     """Pick among :class:`~lab.check.checker.CandidateCheck` values by ``error_m``.
 
     Ties (within :data:`TIE_TOL_M`) go to the earlier method in the paper's order (``none``,

@@ -6,7 +6,7 @@ from types import SimpleNamespace
 
 import pytest
 
-from lab.check.select import select
+from lab.check.selection import select_candidate
 
 
 def _c(method: str, error: float, feasible: bool, reasons=()) -> SimpleNamespace:
@@ -20,7 +20,7 @@ def test_smallest_error_among_the_feasible() -> None:
         "volume_dynamic": _c("volume_dynamic", 0.012, True),
         "steering": _c("steering", 0.005, False, ["A1 at 171.0° exceeds 170° − 2° margin"]),
     }
-    sel = select(checks)
+    sel = select_candidate(checks)
     assert sel.method == "volume_dynamic" and sel.ties == []
     assert sel.reasons[0].startswith("selected volume_dynamic")
     assert any(r.startswith("rejected none: link_7") for r in sel.reasons)
@@ -38,13 +38,13 @@ def test_ties_go_to_the_method_order_and_are_listed(errors, expected, ties) -> N
         "point_static": _c("point_static", errors[0], True),
         "steering": _c("steering", errors[2], True),
     }
-    sel = select(checks)
+    sel = select_candidate(checks)
     assert sel.method == expected and sel.ties == ties
 
 
 def test_none_feasible_is_a_verdict_with_reasons() -> None:
     checks = {"none": _c("none", 0.0, False, ["collides"]), "steering": _c("steering", 1.0, False)}
-    sel = select(checks)
+    sel = select_candidate(checks)
     assert sel.method is None and sel.ties == []
     assert sel.reasons == ["no feasible candidate", "none: collides", "steering: failed a check"]
-    assert select({}).method is None
+    assert select_candidate({}).method is None
