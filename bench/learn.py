@@ -34,6 +34,8 @@ from lab.learn import (
     unwrap_angles,
 )
 from lab.learn.dtw import dtw_batch, dtw_batch_numpy, standardise
+from lab.learn.potentials import FIELD_METHODS
+from lab.scenario import Potentials
 
 REPEAT = 5
 
@@ -148,14 +150,15 @@ def main() -> None:
         out["dmp_fit"] = best_ms(lambda: DMP(n_basis=50, K=1050.0).fit(t_ap, Y_ap))
         dmp = DMP(n_basis=50, K=1050.0).fit(t_ap, Y_ap)
         out["dmp_rollout_1000_none"] = best_ms(lambda: dmp.rollout(dt=0.001, t_end=0.999))
-        for m in ("point_static", "point_dynamic", "steering", "volume_static", "volume_dynamic"):
-            f = make_field(m, [ob])
+        table2 = Potentials().as_dicts()
+        for m in FIELD_METHODS:
+            f = make_field(m, [ob], table2[m])
             out[f"dmp_rollout_1000_{m}"] = best_ms(
                 lambda f=f: dmp.rollout(dt=0.001, t_end=0.999, coupling=f)
             )
         dt_c = dmp.settle_time() / 999  # six settled candidates of 1000 steps each
         out["plan_6_candidates_1000_steps"] = best_ms(
-            lambda: plan_candidates(dmp, Y_ap[0], Y_ap[-1], [ob], None, dt=dt_c)
+            lambda: plan_candidates(dmp, Y_ap[0], Y_ap[-1], [ob], table2, dt=dt_c)
         )
         out["learner_stage_total"] = round(
             out["learn_twist_total"] + out["dmp_fit"] + out["plan_6_candidates_1000_steps"], 3

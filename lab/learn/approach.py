@@ -4,13 +4,13 @@ potential fields (paper section 2.2, Fig. 3; DESIGN.md section 4 "Candidate erro
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from lab.learn.dmp import DMP
-from lab.learn.potentials import METHODS, Superquadric, make_field
+from lab.learn.potentials import FIELD_METHODS, METHODS, Superquadric, make_field
 
 __all__ = ["Candidate", "end_error_pct", "plan_candidates"]
 
@@ -57,7 +57,7 @@ def plan_candidates(
     y0: np.ndarray,
     goal: np.ndarray,
     obstacles: Sequence[Superquadric],
-    params: dict[str, dict] | None,
+    params: Mapping[str, Mapping[str, float]],
     dt: float,
     tau: float | None = None,
 ) -> dict[str, Candidate]:
@@ -67,17 +67,18 @@ def plan_candidates(
     ----------
     dmp : fitted position DMP (d = 2 or 3).
     y0, goal : (d,) m. obstacles : superquadrics (their fields sum).
-    params : per-method overrides of the Table 2 defaults, e.g. ``{"point_static": {"p0": .2}}``.
+    params : the hyperparameters of every field method, e.g. ``{"point_static": {"p0": 0.1,
+        "eta": 1.0}, ...}`` (``lab.scenario.Potentials.as_dicts()`` gives the paper's Table 2).
     dt : integration step (s). tau : temporal scaling (s), default the demonstration's.
 
     Returns
     -------
     dict method -> Candidate, in ``METHODS`` order.
     """
-    params = dict(params or {})
-    unknown = set(params) - set(METHODS)
-    if unknown:
-        raise ValueError(f"params has unknown method(s) {sorted(unknown)}; expected {METHODS}")
+    if set(params) != set(FIELD_METHODS):
+        raise ValueError(
+            f"params must give the field methods {FIELD_METHODS}, got {sorted(params)}"
+        )
     tau = dmp.tau_ if tau is None else float(tau)
     t_end = dmp.settle_time(tau)
     obstacles = list(obstacles)

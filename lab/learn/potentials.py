@@ -1,5 +1,8 @@
 """Obstacle shapes and the five DMP coupling terms (DESIGN.md section 4, paper Table 2).
 
+The terms take their hyperparameters explicitly: the paper's Table 2 values are the scenario
+schema's defaults (``lab.scenario.Potentials``), the one place they are written.
+
 Every coupling term ``phi(y, v)`` returns the acceleration added unscaled to the DMP
 transformation system ``tau z' = ... + phi(y, z)`` (paper Eq. 5). ``v`` is the DMP velocity
 state ``z`` (``= tau * dy/dt``), ``y`` the position, both in the base frame (m, m/s).
@@ -19,13 +22,15 @@ flips sign with the side of the obstacle).
 
 from __future__ import annotations
 
+import inspect
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
 __all__ = [
+    "FIELD_METHODS",
     "METHODS",
     "Coupling",
     "FieldSum",
@@ -35,6 +40,7 @@ __all__ = [
     "Superquadric",
     "VolumeDynamic",
     "VolumeStatic",
+    "field_parameters",
     "make_field",
 ]
 
@@ -46,6 +52,8 @@ METHODS: tuple[str, ...] = (
     "volume_static",
     "volume_dynamic",
 )
+#: Every method but the plain DMP: the ones with a potential field and its hyperparameters.
+FIELD_METHODS: tuple[str, ...] = METHODS[1:]
 
 Kernel = Callable[[float, float, float, float, float, float], tuple[float, float, float, float]]
 
@@ -256,7 +264,7 @@ class PointStatic(Coupling):
     obstacle_center : (d,) m. p0 : influence radius, m. eta : gain, m^3/s^2.
     """
 
-    def __init__(self, obstacle_center: np.ndarray, p0: float = 0.1, eta: float = 1.0) -> None:
+    def __init__(self, obstacle_center: np.ndarray, p0: float, eta: float) -> None:
         self.o = _check_point(obstacle_center, "PointStatic.obstacle_center")
         self.dim = self.o.shape[0]
         self.p0 = _check_pos(p0, "PointStatic.p0")
@@ -293,7 +301,7 @@ class PointDynamic(Coupling):
     ``phi = lam (-cos)^(beta-1) |v|/p [beta grad(cos) - cos grad(p)/p]``.
     """
 
-    def __init__(self, center: np.ndarray, lam: float = 0.2, beta: float = 2.0) -> None:
+    def __init__(self, center: np.ndarray, lam: float, beta: float) -> None:
         self.o = _check_point(center, "PointDynamic.center")
         self.dim = self.o.shape[0]
         self.lam = _check_pos(lam, "PointDynamic.lam", allow_zero=True)
@@ -346,7 +354,7 @@ class Steering(Coupling):
     axis); zero when ``varphi >= pi/2``. ``phi`` is orthogonal to ``v`` (does no work).
     """
 
-    def __init__(self, center: np.ndarray, gamma: float = 20.0, beta: float = 3.0) -> None:
+    def __init__(self, center: np.ndarray, gamma: float, beta: float) -> None:
         self.o = _check_point(center, "Steering.center")
         self.dim = self.o.shape[0]
         self.gamma = _check_pos(gamma, "Steering.gamma", allow_zero=True)
@@ -386,7 +394,7 @@ class VolumeStatic(Coupling):
     ``U = A exp(-eta C)/C``; ``phi = A exp(-eta C)(eta/C + 1/C^2) grad C``.
     """
 
-    def __init__(self, shape: Superquadric, A: float = 10.0, eta: float = 1.0) -> None:
+    def __init__(self, shape: Superquadric, A: float, eta: float) -> None:
         if not isinstance(shape, Superquadric):
             raise ValueError(f"VolumeStatic.shape must be a Superquadric, got {type(shape)}")
         self.shape = shape
@@ -436,9 +444,7 @@ class VolumeDynamic(Coupling):
     ``phi = lam |v| (-cos)^(beta-1) C^(-eta) [beta grad(cos) - eta cos grad C / C]``.
     """
 
-    def __init__(
-        self, shape: Superquadric, lam: float = 10.0, beta: float = 2.0, eta: float = 0.5
-    ) -> None:
+    def __init__(self, shape: Superquadric, lam: float, beta: float, eta: float) -> None:
         if not isinstance(shape, Superquadric):
             raise ValueError(f"VolumeDynamic.shape must be a Superquadric, got {type(shape)}")
         self.shape = shape
@@ -573,40 +579,36 @@ _FACTORY: dict[str, tuple[type, bool]] = {
     "volume_dynamic": (VolumeDynamic, True),
 }
 
-_PARAMS: dict[str, tuple[str, ...]] = {
-    "point_static": ("p0", "eta"),
-    "point_dynamic": ("lam", "beta"),
-    "steering": ("gamma", "beta"),
-    "volume_static": ("A", "eta"),
-    "volume_dynamic": ("lam", "beta", "eta"),
-}
+
+def field_parameters(method: str) -> tuple[str, ...]:
+    """The hyperparameter names of one field method (its term's keyword arguments)."""
+    cls, _ = _FACTORY[method]
+    return tuple(inspect.signature(cls).parameters)[1:]
 
 
 def make_field(
-    method: str, obstacles: Sequence[Superquadric], params: dict | None = None
+    method: str, obstacles: Sequence[Superquadric], params: Mapping[str, float] | None
 ) -> Coupling | None:
     """Build the coupling term of one method for all obstacles (their fields sum).
 
     Parameters
     ----------
-    method : one of ``METHODS``; ``"none"`` returns None.
+    method : one of ``METHODS``; ``"none"`` returns None (and takes ``params=None``).
     obstacles : superquadrics; point methods use their centres.
-    params : keyword overrides of the Table 2 defaults, e.g. ``{"p0": 0.3}``.
+    params : every hyperparameter of the method, e.g. ``{"p0": 0.1, "eta": 1.0}``
+        (:func:`field_parameters`; the scenario schema holds the paper's values).
     """
     if method not in METHODS:
         raise ValueError(f"unknown field method {method!r}; expected one of {METHODS}")
     if method == "none":
         return None
-    params = dict(params or {})
-    unknown = set(params) - set(_PARAMS[method])
-    if unknown:
-        raise ValueError(
-            f"unknown parameter(s) {sorted(unknown)} for {method!r}; "
-            f"expected a subset of {_PARAMS[method]}"
-        )
+    names = field_parameters(method)
+    given = dict(params or {})
+    if set(given) != set(names):
+        raise ValueError(f"{method!r} takes the parameters {names}, got {sorted(given)}")
     obstacles = list(obstacles)
     if not obstacles:
         return None
     cls, volume = _FACTORY[method]
-    terms = [cls(ob if volume else ob.center, **params) for ob in obstacles]
+    terms = [cls(ob if volume else ob.center, **given) for ob in obstacles]
     return terms[0] if len(terms) == 1 else FieldSum(terms)

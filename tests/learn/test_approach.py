@@ -8,6 +8,10 @@ import pytest
 from lab.learn.approach import end_error_pct, plan_candidates
 from lab.learn.dmp import DMP
 from lab.learn.potentials import METHODS, Superquadric
+from lab.scenario import Potentials
+
+#: The paper's Table 2 (the scenario schema's defaults).
+TABLE2 = Potentials().as_dicts()
 
 # paper Table 1 target points, mm (row 4's target is printed equal to row 3's end point)
 TABLE1_MM = {
@@ -23,7 +27,7 @@ def test_table1_generalised_end_error_below_001_percent(approach_demo, row):
     t, Y = approach_demo
     dmp = DMP(n_basis=50, K=1050.0).fit(t, Y)  # taught towards row 1's target
     goal = np.asarray(TABLE1_MM[row]) / 1000.0
-    c = plan_candidates(dmp, Y[0], goal, [], None, dt=0.002)["none"]
+    c = plan_candidates(dmp, Y[0], goal, [], TABLE2, dt=0.002)["none"]
     assert c.end_error_pct < 0.01  # the paper: 0.108-1.410 % at a tolerance stop
     assert not c.collided and c.min_C == math.inf
     # the shape is kept: the path still lifts above the straight line like the demo
@@ -53,6 +57,7 @@ def reference_case():
 # (p0 = 0.1 m is smaller than the ellipse, lam = 0.2 and gamma = 20 barely bend the path; see
 # test_table2_point_defaults_do_not_avoid_the_reference_ellipse). Scaled values:
 REFERENCE_PARAMS = {
+    **TABLE2,
     "point_static": {"p0": 0.35, "eta": 10.0},
     "point_dynamic": {"lam": 5.0, "beta": 2.0},
     "steering": {"gamma": 100.0, "beta": 1.0},
@@ -77,7 +82,7 @@ def test_table2_point_defaults_do_not_avoid_the_reference_ellipse(reference_case
     """Regression note for DESIGN.md's claim: with Table 2's own values only the two volume
     fields avoid the ellipse; the point methods need scaled parameters."""
     dmp, Y, ob = reference_case
-    c = plan_candidates(dmp, Y[0], Y[-1], [ob], None, dt=0.002)
+    c = plan_candidates(dmp, Y[0], Y[-1], [ob], TABLE2, dt=0.002)
     assert {m for m in METHODS if c[m].collided} == {
         "none",
         "point_static",
@@ -97,11 +102,14 @@ def test_candidates_in_3d_with_rotated_obstacle_and_bad_params(approach_demo):
         [1, 2, 1],
         Rotation.from_rotvec([0, 0, 0.6]).as_matrix(),
     )
-    c = plan_candidates(dmp, Y[0], Y[-1], [ob], None, dt=0.002)
+    c = plan_candidates(dmp, Y[0], Y[-1], [ob], TABLE2, dt=0.002)
     assert c["none"].collided
     assert not c["volume_static"].collided and not c["volume_dynamic"].collided
     for cand in c.values():
         assert cand.Y.shape == (cand.t.size, 3) and cand.V.shape == cand.Y.shape
         np.testing.assert_allclose(cand.min_C, np.min(ob.C(cand.Y)))
-    with pytest.raises(ValueError, match="unknown method"):
-        plan_candidates(dmp, Y[0], Y[-1], [ob], {"magnetic": {}}, dt=0.002)
+    with pytest.raises(ValueError, match="params must give the field methods"):
+        plan_candidates(dmp, Y[0], Y[-1], [ob], {**TABLE2, "magnetic": {}}, dt=0.002)
+    without = {m: p for m, p in TABLE2.items() if m != "steering"}
+    with pytest.raises(ValueError, match=r"got \['point_dynamic', 'point_static', 'volume"):
+        plan_candidates(dmp, Y[0], Y[-1], [ob], without, dt=0.002)

@@ -110,7 +110,8 @@ def test_result_does_not_depend_on_dt(approach_demo, field):
     t, Y = approach_demo
     dmp = DMP().fit(t, Y)
     ob = Superquadric(Y[100] + [0.0, 0.0, -0.03], [0.05, 0.05, 0.04])
-    cpl = make_field(field, [ob], {"p0": 0.1, "eta": 1e-3} if field == "point_static" else None)
+    params = {"none": None, "point_static": {"p0": 0.1, "eta": 1e-3}}
+    cpl = make_field(field, [ob], params.get(field, {"lam": 10.0, "beta": 2.0, "eta": 0.5}))
     runs = {dt: dmp.rollout(dt=dt, coupling=cpl) for dt in (0.0005, 0.001, 0.004)}
     fine = runs[0.0005]
     for dt, r in runs.items():
@@ -136,9 +137,9 @@ def test_local_frame_integration_equals_global(approach_demo):
     dmp = DMP().fit(t, Y)
     R = Rotation.from_rotvec([0.4, -0.2, 0.9]).as_matrix()
     sq = Superquadric(Y[100] + [0, 0, -0.03], [0.06, 0.04, 0.05], [1, 2, 1], R)
-    f = VolumeDynamic(sq)
+    f = VolumeDynamic(sq, lam=10.0, beta=2.0, eta=0.5)
     fast = dmp.rollout(coupling=f)
-    slow = dmp.rollout(coupling=FieldSum([f, VolumeDynamic(sq, lam=0.0)]))
+    slow = dmp.rollout(coupling=FieldSum([f, VolumeDynamic(sq, lam=0.0, beta=2.0, eta=0.5)]))
     np.testing.assert_allclose(fast.Y, slow.Y, atol=1e-9)
     assert fast.min_C == pytest.approx(slow.min_C, abs=1e-9)
     assert fast.min_C == pytest.approx(np.min(sq.C(fast.Y)), abs=1e-12)
@@ -181,4 +182,5 @@ def test_fit_and_rollout_reject_bad_input(approach_demo):
     with pytest.raises(ValueError, match="dt"):
         dmp.rollout(dt=0.0)
     with pytest.raises(ValueError, match="coupling"):
-        dmp.rollout(coupling=make_field("steering", [Superquadric([0, 0], [1, 1])]))
+        steering = {"gamma": 20.0, "beta": 3.0}
+        dmp.rollout(coupling=make_field("steering", [Superquadric([0, 0], [1, 1])], steering))

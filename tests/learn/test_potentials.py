@@ -7,7 +7,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from lab.learn.potentials import (
-    METHODS,
+    FIELD_METHODS,
     FieldSum,
     PointDynamic,
     PointStatic,
@@ -15,8 +15,13 @@ from lab.learn.potentials import (
     Superquadric,
     VolumeDynamic,
     VolumeStatic,
+    field_parameters,
     make_field,
 )
+from lab.scenario import Potentials
+
+#: The paper's Table 2 (the scenario schema's defaults).
+TABLE2 = Potentials().as_dicts()
 
 
 def _rot2(a: float) -> np.ndarray:
@@ -104,7 +109,7 @@ def test_phi_is_minus_gradient_of_potential(shape, term):
 def test_local_and_global_kernels_agree(shape, cls):
     """The fast kernel in the obstacle frame equals the general kernel rotated back."""
     sq = SHAPES[shape]
-    f = cls(sq)
+    f = cls(sq, **TABLE2["volume_static" if cls is VolumeStatic else "volume_dynamic"])
     R, c = f.frame()
     kg, kl = f.kernel(), f.kernel(local=True)
     rng = np.random.default_rng(3)
@@ -140,7 +145,7 @@ def test_steering_matches_movement_primitives_3d():
 
 
 def test_steering_does_no_work_and_turns_away_on_both_sides_in_2d():
-    st = Steering([0.0, 0.0])
+    st = Steering([0.0, 0.0], gamma=20.0, beta=3.0)
     v = np.array([1.0, 0.0])
     for side in (+1.0, -1.0):
         y = np.array([-0.5, side * 0.1])  # obstacle ahead, slightly to one side
@@ -154,31 +159,37 @@ def test_steering_does_no_work_and_turns_away_on_both_sides_in_2d():
 def test_fields_vanish_at_zero_velocity_and_point_static_outside_p0():
     sq = SHAPES["ellipsoid3d"]
     y = sq.center + np.array([0.5, 0.0, 0.0])
-    for f in (PointDynamic(sq.center), Steering(sq.center), VolumeDynamic(sq))[:]:
+    for f in (
+        PointDynamic(sq.center, **TABLE2["point_dynamic"]),
+        Steering(sq.center, **TABLE2["steering"]),
+        VolumeDynamic(sq, **TABLE2["volume_dynamic"]),
+    ):
         assert np.all(f.phi(y, np.zeros(3)) == 0.0)
-    assert np.all(PointStatic(sq.center, p0=0.1).phi(y, np.ones(3)) == 0.0)
+    assert np.all(PointStatic(sq.center, p0=0.1, eta=1.0).phi(y, np.ones(3)) == 0.0)
 
 
 def test_field_sum_adds_terms_and_reports_min_C():
     a = Superquadric([0.0, 0.0, 0.0], [0.1, 0.1, 0.1])
     b = Superquadric([1.0, 0.0, 0.0], [0.2, 0.1, 0.1])
-    fs = make_field("volume_static", [a, b])
+    fs = make_field("volume_static", [a, b], TABLE2["volume_static"])
     assert isinstance(fs, FieldSum)
     y, v = np.array([0.5, 0.3, 0.0]), np.array([1.0, 0.0, 0.0])
     np.testing.assert_allclose(
-        fs.phi(y, v), VolumeStatic(a).phi(y, v) + VolumeStatic(b).phi(y, v), rtol=1e-12
+        fs.phi(y, v),
+        VolumeStatic(a, 10.0, 1.0).phi(y, v) + VolumeStatic(b, 10.0, 1.0).phi(y, v),
+        rtol=1e-12,
     )
     c = fs.kernel()(*y, *v)[3]
     assert c == pytest.approx(min(a.C(y), b.C(y)))
     assert fs.potential(y, v) == pytest.approx(
-        VolumeStatic(a).potential(y, v) + VolumeStatic(b).potential(y, v)
+        VolumeStatic(a, 10.0, 1.0).potential(y, v) + VolumeStatic(b, 10.0, 1.0).potential(y, v)
     )
 
 
 def test_make_field_names_and_errors():
     sq = SHAPES["ellipsoid3d"]
-    assert make_field("none", [sq]) is None
-    kinds = {m: type(make_field(m, [sq])).__name__ for m in METHODS[1:]}
+    assert make_field("none", [sq], None) is None
+    kinds = {m: type(make_field(m, [sq], TABLE2[m])).__name__ for m in FIELD_METHODS}
     assert kinds == {
         "point_static": "PointStatic",
         "point_dynamic": "PointDynamic",
@@ -186,12 +197,17 @@ def test_make_field_names_and_errors():
         "volume_static": "VolumeStatic",
         "volume_dynamic": "VolumeDynamic",
     }
-    assert make_field("point_static", [sq]).p0 == 0.1  # Table 2 defaults
-    assert make_field("volume_dynamic", [sq]).eta == 0.5
+    assert make_field("point_static", [sq], {"p0": 0.3, "eta": 2.0}).p0 == 0.3
+    assert make_field("volume_dynamic", [sq], TABLE2["volume_dynamic"]).eta == 0.5
+    assert {m: field_parameters(m) for m in FIELD_METHODS} == {
+        m: tuple(p) for m, p in TABLE2.items()
+    }  # the schema gives exactly the terms' parameters
     with pytest.raises(ValueError, match="unknown field method"):
-        make_field("potential", [sq])
-    with pytest.raises(ValueError, match="unknown parameter"):
+        make_field("potential", [sq], None)
+    with pytest.raises(ValueError, match=r"'steering' takes the parameters \('gamma', 'beta'\)"):
         make_field("steering", [sq], {"p0": 1.0})
+    with pytest.raises(ValueError, match="got \\['gamma'\\]"):
+        make_field("steering", [sq], {"gamma": 1.0})
 
 
 @pytest.mark.parametrize(
