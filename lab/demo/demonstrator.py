@@ -3,7 +3,7 @@
 Why a simulated drag: the learner must see data like the paper's (section 4.1): the robot's
 own measured end-effector pose every 0.1 s, with uneven speed, a route that differs per
 demonstration, tremor, drift and a few singular points. So the script moves a *hand target*
-and the robot follows it in PyBullet (its own DIRECT client, robot only, no contacts):
+and the robot follows it in its own small simulation (:mod:`lab.sim.hand_guiding`):
 
 1. A nominal joint path per phase, planned once per scenario on the IK shadow
    (:class:`lab.sim.ik.IKSolver`): the approach from ``T_base_start`` to the teaching pre-grasp,
@@ -17,13 +17,10 @@ and the robot follows it in PyBullet (its own DIRECT client, robot only, no cont
    hand target at every sample, solved by IK warm-started from the previous sample), and
    band-limited tremor, mapped into joint space at the physics rate through the Jacobian's
    pseudo-inverse (IK per sample, not per physics step).
-3. The robot tracks the hand with joint position control, gravity compensated as in real
-   hand-guiding: a first-order lag
-   (``LAG_TIME_CONSTANT_S``, the arm's hand-guiding response), the data-sheet joint speeds
-   (``RobotModel.max_speed``; POSITION_CONTROL ignores URDF velocity limits, so the command is
-   rate-limited here) and torque limits.
-4. Recorded: ``RobotModel.tcp_pose()`` every ``sample_period_s``; then sensor glitches are
-   added to the recorded positions only (the robot never moved there).
+3. The robot tracks the hand (:class:`lab.sim.hand_guiding.HandGuidingRig`: a lagged,
+   speed- and torque-limited joint position control, gravity compensated as in real
+   hand-guiding) and records its own ``tcp_pose()`` every ``sample_period_s``; then sensor
+   glitches are added to the recorded positions only (the robot never moved there).
 """
 
 from __future__ import annotations
@@ -32,33 +29,21 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as pb
 from scipy.interpolate import CubicSpline
-from scipy.signal import lfilter
 from scipy.spatial.transform import Rotation, Slerp
 
 from lab.demo import noise
 from lab.demo.data import Demonstration, DemoSet, Phase
 from lab.scenario import Demonstrator, Scenario
+from lab.sim.hand_guiding import SIM_DT_S, HandGuidingRig, ShadowArm
 from lab.sim.ik import IKSolver
-from lab.sim.robot import RobotModel, load_robot
 
-#: Nominal physics step for free motion (s); rounded so a sample period is a whole number.
-SIM_DT_S = 1.0 / 120.0
-#: No contacts in a demonstration: a few solver iterations are enough for the joint motors.
-SOLVER_ITERATIONS = 20
-#: Time constant of the arm's response to the hand (s): the robot lags the hand a little.
-LAG_TIME_CONSTANT_S = 0.01
-#: Position gain of PyBullet's joint motor (fraction of the error removed per step).
-POSITION_GAIN = 0.3
 #: A tremor of the hand (held about this far from the TCP) tilts the tool by amplitude/lever.
 HAND_LEVER_M = 0.3
 #: In the twist the hand stays close to the axis: its route deviates this fraction as much.
 TWIST_ROUTE_FRACTION = 0.25
 #: Joints are kept at least this far from their limits (rad) by the planned paths.
 JOINT_MARGIN_RAD = np.radians(3.0)
-#: Data-sheet speeds are used up to this fraction.
-SPEED_USE = 0.98
 #: Resolution of the nominal joint paths (points over progress 0..1).
 NOMINAL_POINTS = 91
 #: Before a twist, A7 is wound up to this far from the limit it turns away from (rad).
@@ -164,47 +149,13 @@ def _quat_error(q_target: np.ndarray, q_current: np.ndarray) -> np.ndarray:
 
 
 class _Kinematics:
-    """FK, Jacobian and Newton steps for the arm on the IK solver's shadow client."""
+    """Newton steps for the arm, on the TCP pose and Jacobian of the IK solver's shadow."""
 
     def __init__(self, ik: IKSolver) -> None:
-        self.ik = ik
-        r: RobotModel = ik.robot
-        self.robot = r
-        movable = [
-            j
-            for j in range(pb.getNumJoints(r.body, physicsClientId=ik.client))
-            if pb.getJointInfo(r.body, j, physicsClientId=ik.client)[2] != pb.JOINT_FIXED
-        ]
-        self._n_dof = len(movable)
-        self._cols = [movable.index(j) for j in r.arm]
-        self._zeros = [0.0] * self._n_dof
-        self._q_all = [0.0] * self._n_dof
-        self._arm = list(r.arm)
-        self.lower, self.upper = r.lower, r.upper
-
-    def jacobian(self, q: np.ndarray) -> np.ndarray:
-        """(6, 7) TCP Jacobian in the base frame (linear m/rad; angular rad/rad)."""
-        q_all = self._q_all
-        for c, qi in zip(self._cols, q, strict=True):
-            q_all[c] = float(qi)
-        lin, ang = pb.calculateJacobian(
-            self.robot.body,
-            self.robot.tcp,
-            [0.0, 0.0, 0.0],
-            q_all,
-            self._zeros,
-            self._zeros,
-            physicsClientId=self.ik.client,
-        )
-        return np.vstack([np.asarray(lin)[:, self._cols], np.asarray(ang)[:, self._cols]])
-
-    def fk(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """TCP position (m) and orientation (xyzw) at arm joints ``q`` (one reset call)."""
-        r = self.robot
-        pb.resetJointStatesMultiDof(
-            r.body, self._arm, [[float(x)] for x in q], physicsClientId=self.ik.client
-        )
-        return r.tcp_pose()
+        arm = ShadowArm(ik)
+        self.jacobian = arm.jacobian
+        self.fk = arm.fk
+        self.lower, self.upper = arm.lower, arm.upper
 
     def error(self, q: np.ndarray, p: np.ndarray, quat: np.ndarray) -> np.ndarray:
         pos, orn = self.fk(q)
@@ -452,91 +403,8 @@ def _draw_hand(rng: np.random.Generator, d: Demonstrator, route: _Route) -> _Han
     return _Hand(n, substeps, dt, prog.s, dev + drift, tremor, glitch_offsets, truth)
 
 
-def _rate_limit(q: np.ndarray, step_max: np.ndarray) -> np.ndarray:
-    """(n, 7) joint command following ``q`` with at most ``step_max`` (7,) rad per step."""
-    d = np.diff(q, axis=0)
-    if np.all(np.abs(d) <= step_max):
-        return q.copy()  # the common case: the hand is slower than the arm's limits
-    out = np.empty_like(q)
-    out[0] = q[0]
-    for i in range(1, q.shape[0]):
-        out[i] = out[i - 1] + np.clip(q[i] - out[i - 1], -step_max, step_max)
-    return out
-
-
-class _Rig:
-    """The demonstration simulator: the robot alone in its own DIRECT client."""
-
-    def __init__(self) -> None:
-        self.client = pb.connect(pb.DIRECT)
-        # Hand-guiding runs with the arm's gravity compensated (the hand never carries the
-        # arm). With gravity on, PyBullet's motors at this solver setting sag by ~0.6 mm.
-        pb.setGravity(0, 0, 0, physicsClientId=self.client)
-        pb.setPhysicsEngineParameter(
-            numSolverIterations=SOLVER_ITERATIONS, physicsClientId=self.client
-        )
-        self.robot = load_robot(self.client)
-
-    def close(self) -> None:
-        if pb.isConnected(self.client):
-            pb.disconnect(self.client)
-
-    def follow(
-        self, q_des: np.ndarray, dt: float, substeps: int
-    ) -> tuple[np.ndarray, np.ndarray, float]:
-        """Track the joint targets (n_fine, 7) rad; returns recorded P (n,3), Q (n,4) and the
-        largest joint speed commanded (rad/s)."""
-        r, c = self.robot, self.client
-        pb.setTimeStep(dt, physicsClientId=c)
-        r.set_arm(q_des[0])  # the teacher places the robot at the start (set-up)
-        for j in r.fingers:
-            pb.resetJointState(r.body, j, 0.0, 0.0, physicsClientId=c)
-        pb.setJointMotorControlArray(
-            r.body,
-            list(r.fingers),
-            pb.POSITION_CONTROL,
-            targetPositions=[0.0, 0.0],
-            forces=[r.finger_force] * 2,
-            physicsClientId=c,
-        )
-        # The arm's lag: a first-order response to the hand, then the data-sheet speed limit.
-        alpha = dt / (LAG_TIME_CONSTANT_S + dt)
-        lagged = lfilter([alpha], [1.0, alpha - 1.0], q_des - q_des[0], axis=0) + q_des[0]
-        step_max = SPEED_USE * r.max_speed * dt
-        cmd = _rate_limit(lagged, step_max)
-        vel = np.vstack([np.zeros((1, 7)), np.diff(cmd, axis=0) / dt])
-        peak = float(np.max(np.abs(vel) / r.max_speed))
-        n_fine = q_des.shape[0]
-        n = (n_fine - 1) // substeps + 1
-        P = np.empty((n, 3))
-        Q = np.empty((n, 4))
-        P[0], Q[0] = r.tcp_pose()
-        arm = list(r.arm)
-        forces = r.max_torque.tolist()
-        kp = [POSITION_GAIN] * 7
-        kd = [1.0] * 7
-        cmd_list, vel_list = cmd.tolist(), vel.tolist()
-        motor, step = pb.setJointMotorControlArray, pb.stepSimulation
-        for i in range(1, n_fine):
-            motor(
-                r.body,
-                arm,
-                pb.POSITION_CONTROL,
-                targetPositions=cmd_list[i],
-                targetVelocities=vel_list[i],
-                forces=forces,
-                positionGains=kp,
-                velocityGains=kd,
-                physicsClientId=c,
-            )
-            step(physicsClientId=c)
-            if i % substeps == 0:
-                P[i // substeps], Q[i // substeps] = r.tcp_pose()
-        return P, Q, peak
-
-
 def _demonstrate_one(
-    rig: _Rig,
+    rig: HandGuidingRig,
     kin: _Kinematics,
     nominal: _Nominal,
     sc: Scenario,
@@ -620,7 +488,7 @@ def demonstrate(
     d = scenario.demonstrator
     own_ik = ik is None
     solver = IKSolver() if ik is None else ik
-    rig = _Rig()
+    rig = HandGuidingRig()
     try:
         kin = _Kinematics(solver)
         approach_nom = _plan_approach(kin, solver, scenario)

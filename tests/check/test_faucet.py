@@ -65,15 +65,14 @@ def test_plain_dmp_is_flagged_as_colliding_with_the_lamp(faucet_checks) -> None:
     assert none.min_clearance_obstacle == "lamp" and none.min_clearance_m < 0.0
 
 
-def test_selection_is_the_feasible_candidate_with_the_smallest_error(faucet_checks) -> None:
+def test_on_the_bare_lamp_nothing_is_feasible_and_the_selection_says_why(faucet_checks) -> None:
+    """Planned around the bare lamp, the fields keep only the TCP point off it, not the
+    gripper: every candidate fails, and the selection names each one's reasons."""
     _, checks = faucet_checks
+    assert not any(c.feasible for c in checks.values()), {m: c.feasible for m, c in checks.items()}
     sel = select_candidate(checks)
-    feasible = {m: c.error_m for m, c in checks.items() if c.feasible}
-    if feasible:
-        assert sel.method == min(feasible, key=feasible.get)
-    else:  # the fields keep only the TCP point off the lamp, not the gripper (see report)
-        assert sel.method is None and sel.reasons[0] == "no feasible candidate"
-        assert len(sel.reasons) == 1 + len(METHODS)
+    assert sel.method is None and sel.reasons[0] == "no feasible candidate"
+    assert [r.split(":")[0] for r in sel.reasons[1:]] == list(METHODS)
 
 
 def test_fields_that_keep_the_tcp_outside_still_let_the_gripper_hit(faucet_checks) -> None:

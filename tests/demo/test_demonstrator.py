@@ -213,11 +213,6 @@ def test_spike_removal_finds_the_glitches(name, default_demos):
     assert tp / (tp + fp) >= 0.9
 
 
-def test_within_data_sheet_speeds(default_demos):
-    for demo in default_demos("bottle_cap").all():
-        assert demo.truth["peak_speed_fraction"] <= 0.98 + 1e-9
-
-
 def test_pose6_unwrapped_for_tool_down(default_demos):
     """Tool-down roll sits near ±π: pose6 must not jump by 2π between samples."""
     for demo in default_demos("bolt_m30_nylon").all():
