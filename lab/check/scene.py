@@ -20,6 +20,7 @@ import numpy as np
 from scipy.spatial import ConvexHull
 
 from lab.check.collision_model import Body, Primitive
+from lab.models.superquadric import cube_directions, surface_points
 
 __all__ = [
     "Scene",
@@ -30,7 +31,7 @@ __all__ = [
     "superquadric_hull",
 ]
 
-#: Grid points per cube edge used to sample a superquadric surface for its hull.
+#: Lattice points per bounding-box edge used to sample a superquadric surface for its hull.
 HULL_GRID = 14
 
 
@@ -85,31 +86,6 @@ def as_body(item: Any) -> Body:
     return Body(name=str(name), primitive=prim, T_parent_body=T)
 
 
-def _surface_points(semi_axes: np.ndarray, exponents: np.ndarray, grid: int) -> np.ndarray:
-    """Points on ``sum (x_i / a_i)^(2 n_i) = 1`` along directions through a cube-surface grid."""
-    g = np.linspace(-1.0, 1.0, grid)
-    A, B = np.meshgrid(g, g)
-    faces = []
-    for axis in range(3):
-        for sign in (-1.0, 1.0):
-            pts = np.empty((A.size, 3))
-            others = [i for i in range(3) if i != axis]
-            pts[:, axis] = sign
-            pts[:, others[0]] = A.ravel()
-            pts[:, others[1]] = B.ravel()
-            faces.append(pts)
-    d = np.unique(np.vstack(faces), axis=0) * semi_axes  # cube scaled to the bounding box
-    # The surface point along d is r d with sum (r d_i / a_i)^(2 n_i) = 1: monotone in r, bisect.
-    lo, hi = np.zeros(len(d)), np.ones(len(d))
-    e = 2 * exponents
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        inside = np.sum((mid[:, None] * d / semi_axes) ** e, axis=1) <= 1.0
-        lo = np.where(inside, mid, lo)
-        hi = np.where(inside, hi, mid)
-    return lo[:, None] * d
-
-
 def superquadric_hull(
     semi_axes: Sequence[float], exponents: Sequence[int], grid: int = HULL_GRID
 ) -> Primitive:
@@ -120,18 +96,17 @@ def superquadric_hull(
 
 @functools.lru_cache(maxsize=64)
 def _hull_cached(semi_axes: tuple[float, ...], exponents: tuple[int, ...], grid: int) -> Primitive:
-    """The hull of surface samples lies inside the surface.
-
-    The hull of surface samples lies inside the surface; it is scaled about the centre by the
+    """The hull of surface samples lies inside the surface; it is scaled about the centre by the
     largest gauge excess found on a twice finer sampling, so the true surface is inside it
     (to sampling accuracy) and the check never reports more clearance than there is.
     """
     a = np.asarray(semi_axes, dtype=float)
     n = np.asarray(exponents, dtype=int)
-    pts = _surface_points(a, n, grid)
+    pts = surface_points(a, n, cube_directions(a, grid))
     hull = ConvexHull(pts)
     eq = hull.equations  # n . x + c <= 0 inside; c < 0 because the centre is inside
-    dense = _surface_points(a, n, 2 * grid - 1)  # adds the cell and edge midpoints
+    # A twice finer lattice adds the cell and edge midpoints.
+    dense = surface_points(a, n, cube_directions(a, 2 * grid - 1))
     E = eq[:, :3] / -eq[:, 3:4]
     gauge = max(float((dense[i : i + 512] @ E.T).max()) for i in range(0, len(dense), 512))
     scale = max(1.0, gauge) * (1.0 + 1e-9)

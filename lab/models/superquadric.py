@@ -34,7 +34,9 @@ def surface_points(
     e = 2 * np.asarray(exponents, dtype=int)
     d = np.asarray(directions, dtype=float)
     if a.shape != (3,) or np.any(a <= 0) or e.shape != (3,) or np.any(e < 2):
-        raise ValueError(f"a superquadric needs 3 semi-axes > 0 and 3 exponents >= 1, got {a}, {e // 2}")
+        raise ValueError(
+            f"a superquadric needs 3 semi-axes > 0 and 3 exponents >= 1, got {a}, {e // 2}"
+        )
     if d.ndim != 2 or d.shape[1] != 3:
         raise ValueError(f"directions must be (n, 3), got {d.shape}")
     # Along d the point r d is outside once one coordinate alone reaches its semi-axis.
