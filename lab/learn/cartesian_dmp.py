@@ -18,6 +18,7 @@ import math
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from lab.learn.arrays import as_array, as_times
 from lab.learn.dmp import DMP
 
 __all__ = ["QuaternionDMP"]
@@ -26,9 +27,7 @@ SCHEMA = "screwlab.quaternion_dmp/1"
 
 
 def _unit_quats(Q: np.ndarray, name: str) -> np.ndarray:
-    Q = np.asarray(Q, dtype=float)
-    if Q.ndim != 2 or Q.shape[1] != 4 or not np.all(np.isfinite(Q)):
-        raise ValueError(f"{name} must be a finite (n, 4) xyzw array, got {Q.shape}")
+    Q = as_array(Q, name, ("n", 4))
     nrm = np.linalg.norm(Q, axis=1)
     if np.any(nrm < 1e-9):
         raise ValueError(f"{name} contains a zero quaternion")
@@ -94,12 +93,8 @@ class QuaternionDMP:
 
     def fit(self, t: np.ndarray, Q_xyzw: np.ndarray) -> QuaternionDMP:
         """Learn from one demonstration. t : (n,) s increasing; Q_xyzw : (n, 4)."""
-        t = np.asarray(t, dtype=float)
         Q = _unit_quats(Q_xyzw, "QuaternionDMP.fit Q_xyzw")
-        if t.ndim != 1 or t.shape[0] != Q.shape[0] or t.shape[0] < 3:
-            raise ValueError("QuaternionDMP.fit t must be (n,) with n = len(Q) >= 3")
-        if not np.all(np.diff(t) > 0):
-            raise ValueError("QuaternionDMP.fit t must be strictly increasing")
+        t = as_times(t, "QuaternionDMP.fit t", Q.shape[0])
         R = Rotation.from_quat(Q)
         n = len(t)
         # angular velocity (base frame) by central differences of the rotation

@@ -30,6 +30,7 @@ import numpy as np
 from scipy.linalg import expm
 from scipy.signal import lfilter
 
+from lab.learn.arrays import as_array, as_times
 from lab.learn.potentials import Coupling
 
 __all__ = ["DMP", "DMPRollout"]
@@ -51,15 +52,6 @@ class DMPRollout:
     V: np.ndarray
     A: np.ndarray
     min_C: float
-
-
-def _as_2d(Y: np.ndarray, name: str) -> np.ndarray:
-    Y = np.asarray(Y, dtype=float)
-    if Y.ndim == 1:
-        Y = Y[:, None]
-    if Y.ndim != 2 or not np.all(np.isfinite(Y)):
-        raise ValueError(f"{name} must be a finite (n, d) array, got shape {Y.shape}")
-    return Y
 
 
 class DMP:
@@ -149,12 +141,8 @@ class DMP:
         ----------
         t : (n,) s, strictly increasing. Y : (n, d) m (or any unit).
         """
-        t = np.asarray(t, dtype=float)
-        Y = _as_2d(Y, "DMP.fit Y")
-        if t.ndim != 1 or t.shape[0] != Y.shape[0] or t.shape[0] < 3:
-            raise ValueError(f"DMP.fit t must be (n,) with n = len(Y) >= 3, got {t.shape}")
-        if not np.all(np.diff(t) > 0):
-            raise ValueError("DMP.fit t must be strictly increasing")
+        Y = as_array(Y, "DMP.fit Y", ("n", "d"), column_if_1d=True)
+        t = as_times(t, "DMP.fit t", Y.shape[0])
         tau = float(t[-1] - t[0])
         y0, g = Y[0].copy(), Y[-1].copy()
         Yd = np.gradient(Y, t, axis=0)
@@ -236,12 +224,8 @@ class DMP:
         if not hasattr(self, "w_"):
             raise ValueError("DMP.rollout called before fit()/from_dict()")
         d = self.n_dims
-        y0 = self.y0_ if y0 is None else np.asarray(y0, dtype=float).reshape(-1)
-        g = self.goal_ if goal is None else np.asarray(goal, dtype=float).reshape(-1)
-        if y0.shape != (d,) or g.shape != (d,):
-            raise ValueError(f"y0 and goal must have shape ({d},), got {y0.shape}, {g.shape}")
-        if not (np.all(np.isfinite(y0)) and np.all(np.isfinite(g))):
-            raise ValueError("y0 and goal must be finite")
+        y0 = self.y0_ if y0 is None else as_array(np.reshape(y0, -1), "DMP.rollout y0", (d,))
+        g = self.goal_ if goal is None else as_array(np.reshape(goal, -1), "DMP.rollout goal", (d,))
         tau = self.tau_ if tau is None else float(tau)
         if not (tau > 0 and math.isfinite(tau)):
             raise ValueError(f"tau must be > 0, got {tau}")

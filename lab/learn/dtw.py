@@ -19,16 +19,13 @@ from collections.abc import Sequence
 import numpy as np
 from dtaidistance import dtw as _dtai
 
+from lab.learn.arrays import as_array
+
 __all__ = ["align_to_reference", "dtw_batch", "dtw_batch_numpy", "dtw_path", "standardise"]
 
 
 def _check(a: np.ndarray, name: str) -> np.ndarray:
-    a = np.asarray(a, dtype=float)
-    if a.ndim == 1:
-        a = a[:, None]
-    if a.ndim != 2 or a.shape[0] < 1 or not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} must be a finite (n, d) array, got shape {a.shape}")
-    return a
+    return as_array(a, name, ("n", "d"), column_if_1d=True, min_rows=1)
 
 
 def standardise(seqs: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
@@ -42,10 +39,8 @@ def standardise(seqs: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
 def _batch_args(
     A: np.ndarray, b: np.ndarray, window: int | None
 ) -> tuple[np.ndarray, np.ndarray, int | None]:
-    A = np.asarray(A, dtype=float)
     b = _check(b, "dtw b")
-    if A.ndim != 3 or A.shape[2] != b.shape[1]:
-        raise ValueError(f"dtw A must be (p, n, {b.shape[1]}), got {A.shape}")
+    A = as_array(A, "dtw A", ("p", "n", b.shape[1]))
     if window is not None:
         window = int(window)
         if window < abs(A.shape[1] - b.shape[0]):

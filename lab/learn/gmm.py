@@ -17,6 +17,8 @@ import math
 
 import numpy as np
 
+from lab.learn.arrays import as_array
+
 __all__ = ["GaussianMixtureModel", "select_by_bic"]
 
 SCHEMA = "screwlab.gmm/1"
@@ -117,9 +119,7 @@ class GaussianMixtureModel:
     # ------------------------------------------------------------------- fit
     def fit(self, X: np.ndarray) -> GaussianMixtureModel:
         """Fit by EM. X : (n, d), n >= K; the first column is used by the k-bins init."""
-        X = np.asarray(X, dtype=float)
-        if X.ndim != 2 or not np.all(np.isfinite(X)):
-            raise ValueError(f"GMM.fit X must be a finite (n, d) array, got {X.shape}")
+        X = as_array(X, "GMM.fit X", ("n", "d"))
         if X.shape[0] < self.n_components:
             raise ValueError(f"GMM.fit needs n >= K = {self.n_components}, got n = {X.shape[0]}")
         best = None
@@ -153,9 +153,7 @@ class GaussianMixtureModel:
 
     def score_samples(self, X: np.ndarray) -> np.ndarray:
         """Per-sample log density, (n, d) -> (n,)."""
-        X = np.asarray(X, dtype=float)
-        if X.ndim != 2 or X.shape[1] != self.means_.shape[1]:
-            raise ValueError(f"X must be (n, {self.means_.shape[1]}), got {X.shape}")
+        X = as_array(X, "GMM.score_samples X", ("n", self.means_.shape[1]))
         return self._score(X, self.weights_, self.means_, self.covariances_)
 
     def log_likelihood(self, X: np.ndarray) -> float:

@@ -29,6 +29,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from lab.learn.arrays import as_array
+
 __all__ = [
     "FIELD_METHODS",
     "METHODS",
@@ -64,12 +66,7 @@ C_FLOOR = 1e-3
 
 
 def _as_vec(x: object, name: str, dims: tuple[int, ...] = (2, 3)) -> np.ndarray:
-    a = np.asarray(x, dtype=float)
-    if a.ndim != 1 or a.shape[0] not in dims:
-        raise ValueError(f"{name} must have shape (2,) or (3,), got {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} must be finite, got {a}")
-    return a
+    return as_array(x, name, (dims,))
 
 
 @dataclass(frozen=True, eq=False)

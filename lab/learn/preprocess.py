@@ -7,6 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lab.learn.arrays import as_array
+
 __all__ = ["SpikeResult", "equidistant_delete", "remove_spikes", "unwrap_angles"]
 
 _MAD_TO_SIGMA = 1.4826  # MAD of a normal distribution -> standard deviation
@@ -24,12 +26,7 @@ class SpikeResult:
 
 
 def _as_2d(X: np.ndarray, name: str) -> np.ndarray:
-    X = np.asarray(X, dtype=float)
-    if X.ndim == 1:
-        X = X[:, None]
-    if X.ndim != 2 or X.shape[0] < 1 or not np.all(np.isfinite(X)):
-        raise ValueError(f"{name} must be a finite (n, d) array, got shape {X.shape}")
-    return X
+    return as_array(X, name, ("n", "d"), column_if_1d=True, min_rows=1)
 
 
 def unwrap_angles(X: np.ndarray, columns: slice | list[int] | None = None) -> np.ndarray:

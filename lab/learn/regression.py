@@ -14,6 +14,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from lab.learn.arrays import as_array
+
 __all__ = ["gmr"]
 
 
@@ -47,8 +49,7 @@ def gmr(model, x_query: np.ndarray, in_idx: Sequence[int] = (0,)) -> tuple[np.nd
     x = np.asarray(x_query, dtype=float)
     if x.ndim == 1:
         x = x[:, None] if i_in.size == 1 else x[None, :]
-    if x.ndim != 2 or x.shape[1] != i_in.size:
-        raise ValueError(f"x_query must be (m,) or (m, {i_in.size}), got {np.shape(x_query)}")
+    x = as_array(x, "gmr x_query", ("m", i_in.size))
     S_ii = S[np.ix_(range(K), i_in, i_in)]
     S_oi = S[np.ix_(range(K), i_out, i_in)]
     S_oo = S[np.ix_(range(K), i_out, i_out)]

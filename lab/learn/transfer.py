@@ -10,14 +10,13 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from lab.learn.arrays import as_array
+
 __all__ = ["matrices_to_poses", "poses_to_matrices", "transfer_rigid"]
 
 
 def _check_T(T: np.ndarray, name: str, batch: bool) -> np.ndarray:
-    T = np.asarray(T, dtype=float)
-    want = (4, 4)
-    if (batch and (T.ndim != 3 or T.shape[1:] != want)) or (not batch and T.shape != want):
-        raise ValueError(f"{name} must have shape {'(n, 4, 4)' if batch else '(4, 4)'}")
+    T = as_array(T, name, ("n", 4, 4) if batch else (4, 4))
     R = T[..., :3, :3]
     eye = np.broadcast_to(np.eye(3), R.shape)
     if not np.allclose(np.swapaxes(R, -1, -2) @ R, eye, atol=1e-6):
@@ -48,10 +47,8 @@ def transfer_rigid(
 
 def poses_to_matrices(P: np.ndarray, Q_xyzw: np.ndarray) -> np.ndarray:
     """Positions (n, 3) m and unit quaternions (n, 4) xyzw -> (n, 4, 4)."""
-    P = np.asarray(P, dtype=float)
-    Q = np.asarray(Q_xyzw, dtype=float)
-    if P.ndim != 2 or P.shape[1] != 3 or Q.shape != (P.shape[0], 4):
-        raise ValueError(f"P must be (n, 3) and Q_xyzw (n, 4), got {P.shape}, {Q.shape}")
+    P = as_array(P, "P", ("n", 3))
+    Q = as_array(Q_xyzw, "Q_xyzw", (P.shape[0], 4))
     norms = np.linalg.norm(Q, axis=1)
     if np.any(np.abs(norms - 1.0) > 1e-6):
         raise ValueError("Q_xyzw must hold unit quaternions")

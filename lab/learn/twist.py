@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from lab.learn.arrays import as_array
 from lab.learn.dtw import align_to_reference
 from lab.learn.gmm import _rng, select_by_bic
 from lab.learn.preprocess import equidistant_delete, remove_spikes, unwrap_angles
@@ -153,12 +154,9 @@ def learn_twist(
     300.0 deg. The ramp has a constant rate, so it leaves the rate-based smoothness figures
     (peak-to-peak, variance, jerk) unchanged; its size is kept in ``TwistSkill.end_correction``.
     """
-    demos = [np.asarray(d, dtype=float) for d in demos]
+    demos = [as_array(d, f"demos[{i}]", ("n", 6), min_rows=8) for i, d in enumerate(demos)]
     if len(demos) < 1:
         raise ValueError("learn_twist needs at least one demonstration")
-    for i, d in enumerate(demos):
-        if d.ndim != 2 or d.shape[1] != 6 or d.shape[0] < 8 or not np.all(np.isfinite(d)):
-            raise ValueError(f"demos[{i}] must be a finite (n >= 8, 6) array, got {d.shape}")
     if not dt > 0:
         raise ValueError(f"dt must be > 0, got {dt}")
     gen = _rng(rng)
