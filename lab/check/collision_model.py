@@ -133,18 +133,6 @@ class Primitive:
         seg, r = self.bounding_segment()
         return float(np.linalg.norm(seg, axis=1).max() + r)
 
-    def smallest_dimension(self) -> float:
-        """Thinnest extent [m] (for documentation of what sub-stepping must resolve)."""
-        s = self.size
-        if self.shape == "box":
-            return float(min(s))
-        if self.shape in ("capsule", "cylinder", "sphere"):
-            return 2.0 * s[0]
-        if self.shape == "ellipsoid":
-            return 2.0 * float(min(s))
-        assert self.vertices is not None
-        return float((self.vertices.max(axis=0) - self.vertices.min(axis=0)).min())
-
 
 @dataclass(frozen=True, eq=False)
 class Body:
@@ -277,7 +265,6 @@ class RobotCollisionModel:
         held_object: Body | None = None,
     ) -> None:
         self._urdf = Path(urdf)
-        self._finger = finger_position_m
         self.held_object = held_object
         links, joints = parse_urdf(urdf)
         by_child = {j.child: j for j in joints}
@@ -483,12 +470,6 @@ class RobotCollisionModel:
     def sweep_bound(self, dq: np.ndarray) -> np.ndarray:
         """Bound on any body point's travel for joint steps dq (k, 7) rad -> (k, B) m."""
         return np.abs(dq) @ self.lever_arms.T
-
-    def with_held_object(self, held_object: Body | None) -> RobotCollisionModel:
-        """Copy of this model carrying ``held_object`` at the TCP (or without one)."""
-        return RobotCollisionModel(
-            self._urdf, finger_position_m=self._finger, held_object=held_object
-        )
 
     def fcl_objects(self) -> list[fcl.CollisionObject]:
         """One FCL collision object per body (poses set by the caller)."""

@@ -68,10 +68,6 @@ class DemonstrationError(ValueError):
 # Poses of the teaching task (pure geometry)
 
 
-def _quat(T: np.ndarray) -> np.ndarray:
-    return Rotation.from_matrix(T[:3, :3]).as_quat()
-
-
 def _shifted(T: np.ndarray, offset: np.ndarray) -> np.ndarray:
     T = T.copy()
     T[:3, 3] += offset

@@ -1,5 +1,5 @@
 """The learner: DMP + potential fields for the approach, spikes -> DTW -> GMM(BIC) -> GMR for
-the twist. Pure numpy/scipy; no simulator, no viewer.
+the twist. numpy and scipy (dtaidistance for the DTW paths); no simulator, no viewer.
 
 Notation (DESIGN.md section 4; paper Li et al. 2024, Eqs. 4-12):
 

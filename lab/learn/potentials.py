@@ -132,14 +132,6 @@ class Superquadric:
         g_local = e * s ** (e - 1) / self.semi_axes
         return g_local @ self.rotation.T
 
-    def hess_C(self, y: np.ndarray) -> np.ndarray:
-        """Hessian ``R diag(h) R^T``, ``(..., d) -> (..., d, d)`` in 1/m^2, base frame."""
-        s = self._local(y) / self.semi_axes
-        e = 2 * self.exponents
-        h = e * (e - 1) * s ** (e - 2) / self.semi_axes**2
-        R = self.rotation
-        return np.einsum("ij,...j,kj->...ik", R, h, R)
-
     def embedded3(self) -> tuple[list[float], list[float], list[int], list[list[float]]]:
         """Centre, semi-axes, exponents and rotation embedded in 3-D (plain Python lists)."""
         d = self.dim

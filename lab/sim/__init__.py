@@ -1,1 +1,2 @@
-"""Everything that imports pybullet: the robot model, the IK service, objects and the world."""
+"""The lab in PyBullet: the robot as loaded, the IK service, the demonstrator's hand-guiding rig,
+the objects with their threads, and the world."""
