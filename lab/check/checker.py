@@ -122,7 +122,14 @@ class CandidateCheck:
 def _orientations_for(
     orientations_xyzw: np.ndarray | Mapping[str, np.ndarray], method: str, n: int
 ) -> np.ndarray:
-    o = orientations_xyzw[method] if isinstance(orientations_xyzw, Mapping) else orientations_xyzw
+    if isinstance(orientations_xyzw, Mapping):
+        if method not in orientations_xyzw:
+            raise ValueError(
+                f"orientations have no entry for {method!r} (got {sorted(orientations_xyzw)})"
+            )
+        o = orientations_xyzw[method]
+    else:
+        o = orientations_xyzw
     o = np.asarray(o, dtype=float)
     if o.ndim == 1:
         o = o[None]

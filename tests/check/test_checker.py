@@ -94,18 +94,28 @@ def test_orientations_per_method_q_start_and_a_held_object(faucet, ik) -> None:
     first = check_candidates(faucet, {"high": cand}, quats, ik)["high"]
     again = check_candidates(faucet, {"high": cand}, quats, ik, q_start=first.q[0])["high"]
     assert np.allclose(again.q, first.q, atol=1e-6)  # same branch from the same start
-    held = {"name": "tab", "shape": "box", "size": (0.04, 0.014, 0.03), "T_tcp_object": np.eye(4)}
-    carried = check_candidates(faucet, {"high": cand}, quats, ik, held_object=held)["high"]
-    assert carried.min_clearance_m <= first.min_clearance_m + 1e-12
+    # A tab between the fingers is shielded by them; a 30 cm rod hanging below the TCP is not.
+    for length, closest in ((0.03, first.min_clearance_link), (0.30, "tab")):
+        held = {"name": "tab", "shape": "box", "size": (0.04, 0.014, length),
+                "T_tcp_object": np.eye(4)}  # fmt: skip
+        carried = check_candidates(faucet, {"high": cand}, quats, ik, held_object=held)["high"]
+        assert carried.min_clearance_link == closest
+    assert first.feasible and first.min_clearance_link != "tab"
+    assert carried.min_clearance_m < 0.0 and not carried.feasible  # the rod hits the lamp
+    assert any("tab" in r and "lamp" in r for r in carried.reasons)
 
 
 @pytest.mark.parametrize(
-    "orientations",
-    [np.zeros(4), np.ones((3, 3)), {"other": np.array([1.0, 0, 0, 0])}],
+    ("orientations", "message"),
+    [
+        (np.zeros(4), "orientations for 'none' contain a zero quaternion"),
+        (np.ones((3, 3)), r"orientations for 'none' must be \(4,\) or \(n, 4\) xyzw, got \(3, 3\)"),
+        ({"other": np.array([1.0, 0, 0, 0])}, r"no entry for 'none' \(got \['other'\]\)"),
+    ],
     ids=["zero_quaternion", "wrong_shape", "missing_method"],
 )
-def test_bad_orientations_are_rejected(faucet, ik, orientations) -> None:
-    with pytest.raises((ValueError, KeyError)):
+def test_bad_orientations_are_named(faucet, ik, orientations, message) -> None:
+    with pytest.raises(ValueError, match=message):
         check_candidates(faucet, {"none": _detour(faucet, 0.0, name="none")}, orientations, ik)
 
 
