@@ -31,6 +31,7 @@ from lab.check.collision_model import Body, Primitive, RobotCollisionModel
 from lab.check.limits import JointLimits, check_limits
 from lab.check.path_ik import solve_paths
 from lab.check.scene import build_scene
+from lab.models.robot import robot_description
 
 __all__ = ["CandidateCheck", "check_candidates", "resample_candidate"]
 
@@ -308,8 +309,8 @@ def check_candidates(
     return out
 
 
-#: Bodies whose pose the TCP path alone fixes (on every arm branch).
-TOOL_LINKS = ("gripper_base", "finger_left", "finger_right", "tcp")
+#: Bodies whose pose the TCP path alone fixes (on every arm branch): the gripper's links.
+TOOL_LINKS = robot_description().tool_links
 
 
 def _branch_may_help(check: CandidateCheck, tool: set[str]) -> bool:

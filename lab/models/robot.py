@@ -33,9 +33,11 @@ class RobotDescription:
     """Joint names and limits of the arm and gripper, SI units (arrays over the 7 arm joints).
 
     ``base_link`` is the URDF's root link, ``arm_joints`` the URDF joint names in chain order,
-    ``axis_names`` their data-sheet names A1..A7 (used in every message), ``lower``/``upper``
-    position limits (rad), ``max_speed`` (rad/s), ``max_torque`` (Nm). Each finger opens from 0
-    to ``finger_stroke_m`` and pushes with at most ``finger_force_n`` (the grip force per pad).
+    ``axis_names`` their data-sheet names A1..A7 (used in every message), ``tool_links`` the
+    gripper's links (everything mounted beyond the last arm link, the TCP included),
+    ``lower``/``upper`` position limits (rad), ``max_speed`` (rad/s), ``max_torque`` (Nm). Each
+    finger opens from 0 to ``finger_stroke_m`` and pushes with at most ``finger_force_n`` (the
+    grip force per pad).
     """
 
     urdf: Path
@@ -43,6 +45,7 @@ class RobotDescription:
     arm_joints: tuple[str, ...]
     finger_joints: tuple[str, str]
     tcp_link: str
+    tool_links: tuple[str, ...]
     lower: np.ndarray
     upper: np.ndarray
     max_speed: np.ndarray
@@ -70,22 +73,44 @@ def _limit(joint: ET.Element, key: str) -> float:
     return float(lim.get(key, "nan"))
 
 
+def _parent(joint: ET.Element) -> str:
+    return joint.find("parent").get("link", "")  # type: ignore[union-attr]
+
+
+def _child(joint: ET.Element) -> str:
+    return joint.find("child").get("link", "")  # type: ignore[union-attr]
+
+
+def _chain_to(joints: list[ET.Element], link: str) -> list[ET.Element]:
+    """The joints from the root link down to ``link``, root first."""
+    by_child = {_child(j): j for j in joints}
+    chain: list[ET.Element] = []
+    while link in by_child:
+        chain.append(by_child[link])
+        link = _parent(by_child[link])
+    return chain[::-1]
+
+
+def _links_below(joints: list[ET.Element], link: str) -> list[str]:
+    """Every link mounted (directly or not) on ``link``, nearest first."""
+    out: list[str] = []
+    frontier = {link}
+    while frontier:
+        below = [_child(j) for j in joints if _parent(j) in frontier]
+        out.extend(below)
+        frontier = set(below)
+    return out
+
+
 def read_robot(path: str | Path = ROBOT_URDF, tcp_link: str = TCP_LINK) -> RobotDescription:
     """Read the arm chain (root -> ``tcp_link``) and the gripper's fingers from a URDF."""
     path = Path(path)
     joints = ET.parse(path).getroot().findall("joint")
-    by_child = {j.find("child").get("link"): j for j in joints}  # type: ignore[union-attr]
-    chain: list[ET.Element] = []
-    link = tcp_link
-    while link in by_child:
-        j = by_child[link]
-        chain.append(j)
-        link = j.find("parent").get("link")  # type: ignore[union-attr]
+    chain = _chain_to(joints, tcp_link)
     if not chain:
         raise ValueError(f"{path.name}: no joint leads to the TCP link {tcp_link!r}")
-    arm = [j for j in reversed(chain) if j.get("type") in ("revolute", "continuous")]
-    on_chain = {id(j) for j in chain}
-    fingers = [j for j in joints if j.get("type") == "prismatic" and id(j) not in on_chain]
+    arm = [j for j in chain if j.get("type") in ("revolute", "continuous")]
+    fingers = [j for j in joints if j.get("type") == "prismatic" and j not in chain]
     if len(fingers) != 2:
         raise ValueError(f"{path.name}: expected two prismatic finger joints, got {len(fingers)}")
 
@@ -96,10 +121,11 @@ def read_robot(path: str | Path = ROBOT_URDF, tcp_link: str = TCP_LINK) -> Robot
 
     return RobotDescription(
         urdf=path,
-        base_link=link,
+        base_link=_parent(chain[0]),
         arm_joints=tuple(j.get("name", "") for j in arm),
         finger_joints=(fingers[0].get("name", ""), fingers[1].get("name", "")),
         tcp_link=tcp_link,
+        tool_links=tuple(_links_below(joints, _child(arm[-1]))),
         lower=arr("lower"),
         upper=arr("upper"),
         max_speed=arr("velocity"),

@@ -36,6 +36,7 @@ def test_joint_names_are_read_from_the_chain_to_the_tcp() -> None:
     assert ROBOT.axis_names == ("A1", "A2", "A3", "A4", "A5", "A6", "A7")
     assert ROBOT.finger_joints == ("finger_joint_left", "finger_joint_right")
     assert (ROBOT.base_link, ROBOT.tcp_link) == ("iiwa_link_0", "tcp")
+    assert ROBOT.tool_links == ("gripper_base", "finger_left", "finger_right", "tcp")
 
 
 def test_limits_speeds_and_torques_are_the_data_sheet() -> None:
