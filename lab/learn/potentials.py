@@ -22,6 +22,7 @@ flips sign with the side of the obstacle).
 
 from __future__ import annotations
 
+import functools
 import inspect
 import math
 from collections.abc import Callable, Mapping, Sequence
@@ -569,6 +570,7 @@ _FACTORY: dict[str, tuple[type, bool]] = {
 }
 
 
+@functools.cache
 def field_parameters(method: str) -> tuple[str, ...]:
     """The hyperparameter names of one field method (its term's keyword arguments)."""
     cls, _ = _FACTORY[method]
