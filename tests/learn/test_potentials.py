@@ -15,6 +15,7 @@ from lab.learn.potentials import (
     Superquadric,
     VolumeDynamic,
     VolumeStatic,
+    _sq_kernel,
     field_parameters,
     make_field,
 )
@@ -52,13 +53,22 @@ def _fd_grad(f, y: np.ndarray, h: float = 1e-6) -> np.ndarray:
 
 @pytest.mark.parametrize("name", list(SHAPES), ids=list(SHAPES))
 def test_superquadric_gradient_and_hessian_match_finite_differences(name):
+    """The gradient, and the Hessian products the volume_dynamic kernel uses (H v and H g)."""
     sq = SHAPES[name]
+    ev = _sq_kernel(sq)
     rng = np.random.default_rng(1)
     Y = sq.center + rng.uniform(-0.6, 0.6, size=(20, sq.dim))
+    h = 1e-6
     for y in Y:
-        np.testing.assert_allclose(sq.grad_C(y), _fd_grad(sq.C, y), rtol=1e-6, atol=1e-6)
-        H_fd = np.array([_fd_grad(lambda z, i=i: sq.grad_C(z)[i], y) for i in range(sq.dim)])
-        np.testing.assert_allclose(sq.hess_C(y), H_fd, rtol=1e-5, atol=1e-5)
+        g = sq.grad_C(y)
+        np.testing.assert_allclose(g, _fd_grad(sq.C, y), rtol=1e-6, atol=1e-6)
+        v = rng.normal(size=sq.dim)
+        out = ev(*np.pad(y, (0, 3 - sq.dim)), *np.pad(v, (0, 3 - sq.dim)))
+        for k, u in ((4, v), (7, g)):  # H u by central differences of the gradient along u
+            e = h / np.linalg.norm(u)  # a step of h metres along u
+            Hu_fd = (sq.grad_C(y + e * u) - sq.grad_C(y - e * u)) / (2 * e)
+            scale = 1.0 + np.abs(Hu_fd).max()
+            np.testing.assert_allclose(out[k : k + sq.dim], Hu_fd, rtol=1e-5, atol=1e-5 * scale)
     # vectorised over a batch equals one at a time
     np.testing.assert_allclose(sq.C(Y), [sq.C(y) for y in Y])
     assert sq.C(sq.center) == pytest.approx(-1.0)
