@@ -33,7 +33,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from lab import report as rep
-from lab.check import check_candidates, select
+from lab.check import check_candidates, select_candidate
 from lab.demo.data import DemoSet
 from lab.demo.demonstrator import DemonstrationError, demonstrate
 from lab.execute import ExecutionPlan, execute
@@ -308,7 +308,7 @@ def _check(results: RunResults, world: World | None, ik: IKSolver) -> Checked:
         static_bodies=results.world_geometry,  # the checker skips the world's obstacle copies
         q_start=results.reach.q_start,
     )
-    return Checked(checks, select(checks))
+    return Checked(checks, select_candidate(checks))
 
 
 def _execute(results: RunResults, world: World | None, ik: IKSolver) -> Any:

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 from lab.exec.figures import ExecutionFigures
+from lab.models.robot import robot_description
 from lab.scenario import Scenario
 
 if TYPE_CHECKING:
@@ -27,7 +28,6 @@ if TYPE_CHECKING:
 TORQUE_SATURATION = 0.99
 #: The grip counts as reached at this fraction of the commanded pad force.
 GRIP_FORCE_FRACTION = 0.9
-JOINT_NAMES = tuple(f"A{i}" for i in range(1, 8))
 
 
 @dataclass(frozen=True)
@@ -127,7 +127,7 @@ def judge_plan(
 
 def _joint_failures(f: ExecutionFigures) -> list[str]:
     out: list[str] = []
-    for i, name in enumerate(JOINT_NAMES):
+    for i, name in enumerate(robot_description().axis_names):
         lo, hi = f.joint_lower_deg[i], f.joint_upper_deg[i]
         if not (f.joint_min_deg[i] >= lo and f.joint_max_deg[i] <= hi):
             out.append(

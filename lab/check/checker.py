@@ -31,6 +31,7 @@ from lab.check.collision_model import Body, Primitive, RobotCollisionModel
 from lab.check.limits import JointLimits, check_limits
 from lab.check.path_ik import solve_paths
 from lab.check.scene import build_scene
+from lab.models.robot import robot_description
 
 __all__ = ["CandidateCheck", "check_candidates", "resample_candidate"]
 
@@ -122,7 +123,14 @@ class CandidateCheck:
 def _orientations_for(
     orientations_xyzw: np.ndarray | Mapping[str, np.ndarray], method: str, n: int
 ) -> np.ndarray:
-    o = orientations_xyzw[method] if isinstance(orientations_xyzw, Mapping) else orientations_xyzw
+    if isinstance(orientations_xyzw, Mapping):
+        if method not in orientations_xyzw:
+            raise ValueError(
+                f"orientations have no entry for {method!r} (got {sorted(orientations_xyzw)})"
+            )
+        o = orientations_xyzw[method]
+    else:
+        o = orientations_xyzw
     o = np.asarray(o, dtype=float)
     if o.ndim == 1:
         o = o[None]
@@ -259,7 +267,7 @@ def check_candidates(
         model = base_model
     scene = build_scene(scenario, static_bodies)
     kinds = dict(zip(scene.names, scene.kinds, strict=True))
-    limits = JointLimits.from_urdf()
+    limits = JointLimits.from_robot()
     methods = list(candidates)
     if not methods:
         return {}
@@ -301,8 +309,8 @@ def check_candidates(
     return out
 
 
-#: Bodies whose pose the TCP path alone fixes (on every arm branch).
-TOOL_LINKS = ("gripper_base", "finger_left", "finger_right", "tcp")
+#: Bodies whose pose the TCP path alone fixes (on every arm branch): the gripper's links.
+TOOL_LINKS = robot_description().tool_links
 
 
 def _branch_may_help(check: CandidateCheck, tool: set[str]) -> bool:

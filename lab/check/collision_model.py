@@ -20,10 +20,10 @@ import fcl
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from lab.models.robot import robot_description
 from lab.paths import ROBOT_URDF
 
 __all__ = [
-    "ARM_JOINTS",
     "Body",
     "Primitive",
     "RobotCollisionModel",
@@ -32,9 +32,6 @@ __all__ = [
     "parse_urdf",
 ]
 
-ARM_JOINTS: tuple[str, ...] = tuple(f"iiwa_joint_{i}" for i in range(1, 8))
-TCP_LINK = "tcp"
-FINGER_JOINTS: tuple[str, ...] = ("finger_joint_left", "finger_joint_right")
 SHAPES = ("box", "cylinder", "capsule", "sphere", "ellipsoid", "convex", "mesh")
 
 
@@ -136,18 +133,6 @@ class Primitive:
         seg, r = self.bounding_segment()
         return float(np.linalg.norm(seg, axis=1).max() + r)
 
-    def smallest_dimension(self) -> float:
-        """Thinnest extent [m] (for documentation of what sub-stepping must resolve)."""
-        s = self.size
-        if self.shape == "box":
-            return float(min(s))
-        if self.shape in ("capsule", "cylinder", "sphere"):
-            return 2.0 * s[0]
-        if self.shape == "ellipsoid":
-            return 2.0 * float(min(s))
-        assert self.vertices is not None
-        return float((self.vertices.max(axis=0) - self.vertices.min(axis=0)).min())
-
 
 @dataclass(frozen=True, eq=False)
 class Body:
@@ -173,7 +158,10 @@ class UrdfLink:
 
 @dataclass(frozen=True, eq=False)
 class UrdfJoint:
-    """A URDF joint: origin ``T_parent_joint`` (4x4), unit axis (3,), limits (rad, rad/s, Nm)."""
+    """A URDF joint's kinematics: origin ``T_parent_joint`` (4x4) and unit axis (3,).
+
+    Its limits are the robot description's (:mod:`lab.models.robot`), not repeated here.
+    """
 
     name: str
     type: str
@@ -181,10 +169,6 @@ class UrdfJoint:
     child: str
     T_parent_joint: np.ndarray
     axis: np.ndarray
-    lower: float
-    upper: float
-    velocity: float
-    effort: float
 
 
 def _floats(text: str | None, default: str) -> list[float]:
@@ -245,7 +229,6 @@ def parse_urdf(path: str | Path = ROBOT_URDF) -> tuple[dict[str, UrdfLink], list
         links[name] = UrdfLink(name, tuple(bodies))
     joints: list[UrdfJoint] = []
     for j in root.findall("joint"):
-        lim = j.find("limit")
         axis = np.asarray(
             _floats(j.find("axis").get("xyz") if j.find("axis") is not None else None, "1 0 0")
         )
@@ -257,10 +240,6 @@ def parse_urdf(path: str | Path = ROBOT_URDF) -> tuple[dict[str, UrdfLink], list
                 child=j.find("child").get("link", ""),  # type: ignore[union-attr]
                 T_parent_joint=_origin(j.find("origin")),
                 axis=axis / np.linalg.norm(axis),
-                lower=float(lim.get("lower", "0")) if lim is not None else 0.0,
-                upper=float(lim.get("upper", "0")) if lim is not None else 0.0,
-                velocity=float(lim.get("velocity", "inf")) if lim is not None else np.inf,
-                effort=float(lim.get("effort", "inf")) if lim is not None else np.inf,
             )
         )
     return links, joints
@@ -286,7 +265,6 @@ class RobotCollisionModel:
         held_object: Body | None = None,
     ) -> None:
         self._urdf = Path(urdf)
-        self._finger = finger_position_m
         self.held_object = held_object
         links, joints = parse_urdf(urdf)
         by_child = {j.child: j for j in joints}
@@ -295,15 +273,14 @@ class RobotCollisionModel:
         if len(roots) != 1:
             raise ValueError(f"URDF must have one root link, got {roots}")
         self.root = roots[0]
-        self.arm_joints = tuple(next(j for j in joints if j.name == n) for n in ARM_JOINTS)
-        self.lower = np.array([j.lower for j in self.arm_joints])
-        self.upper = np.array([j.upper for j in self.arm_joints])
-        self.max_speed = np.array([j.velocity for j in self.arm_joints])
-        self.max_torque = np.array([j.effort for j in self.arm_joints])
+        self.robot = robot_description(self._urdf)
+        by_name = {j.name: j for j in joints}
+        self.arm_joints = tuple(by_name[n] for n in self.robot.arm_joints)
+        self.lower, self.upper = self.robot.lower, self.robot.upper
         fixed: dict[str, float] = {}
-        for j in joints:
-            if j.name in FINGER_JOINTS:
-                fixed[j.name] = j.upper if finger_position_m is None else float(finger_position_m)
+        opening = self.robot.finger_stroke_m if finger_position_m is None else finger_position_m
+        for name in self.robot.finger_joints:
+            fixed[name] = float(opening)
         # Links in topological order (parent before child).
         order: list[str] = [self.root]
         pending = list(joints)
@@ -323,7 +300,7 @@ class RobotCollisionModel:
         self._build_arm_steps()
         bodies = [b for name in order for b in links[name].collisions]
         if held_object is not None:
-            bodies.append(replace(held_object, parent=TCP_LINK))
+            bodies.append(replace(held_object, parent=self.robot.tcp_link))
         self.bodies: tuple[Body, ...] = tuple(bodies)
         self.body_names = tuple(b.name for b in self.bodies)
         self._body_link = np.array([self._link_index[b.parent] for b in self.bodies])
@@ -424,7 +401,7 @@ class RobotCollisionModel:
         after A7 into a tail, so the TCP pose and Jacobian cost 7 small matmuls (the IK hot loop).
         """
         path: list[UrdfJoint] = []
-        link = TCP_LINK
+        link = self.robot.tcp_link
         while link != self.root:
             j = self._joint_of[link]
             path.append(j)
@@ -493,12 +470,6 @@ class RobotCollisionModel:
     def sweep_bound(self, dq: np.ndarray) -> np.ndarray:
         """Bound on any body point's travel for joint steps dq (k, 7) rad -> (k, B) m."""
         return np.abs(dq) @ self.lever_arms.T
-
-    def with_held_object(self, held_object: Body | None) -> RobotCollisionModel:
-        """Copy of this model carrying ``held_object`` at the TCP (or without one)."""
-        return RobotCollisionModel(
-            self._urdf, finger_position_m=self._finger, held_object=held_object
-        )
 
     def fcl_objects(self) -> list[fcl.CollisionObject]:
         """One FCL collision object per body (poses set by the caller)."""

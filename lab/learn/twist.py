@@ -31,10 +31,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from lab.learn.arrays import as_array
 from lab.learn.dtw import align_to_reference
 from lab.learn.gmm import _rng, select_by_bic
-from lab.learn.gmr import gmr
 from lab.learn.preprocess import equidistant_delete, remove_spikes, unwrap_angles
+from lab.learn.regression import gmr
 from lab.learner_needs import MIN_DEMO_SAMPLES
 
 __all__ = ["MIN_SAMPLES", "TwistSkill", "learn_twist", "smoothness"]
@@ -156,14 +157,11 @@ def learn_twist(
     300.0 deg. The ramp has a constant rate, so it leaves the rate-based smoothness figures
     (peak-to-peak, variance, jerk) unchanged; its size is kept in ``TwistSkill.end_correction``.
     """
-    demos = [np.asarray(d, dtype=float) for d in demos]
+    demos = [
+        as_array(d, f"demos[{i}]", ("n", 6), min_rows=MIN_SAMPLES) for i, d in enumerate(demos)
+    ]
     if len(demos) < 1:
         raise ValueError("learn_twist needs at least one demonstration")
-    for i, d in enumerate(demos):
-        if d.ndim != 2 or d.shape[1] != 6 or d.shape[0] < MIN_SAMPLES or not np.isfinite(d).all():
-            raise ValueError(
-                f"demos[{i}] must be a finite (n >= {MIN_SAMPLES}, 6) array, got {d.shape}"
-            )
     if not dt > 0:
         raise ValueError(f"dt must be > 0, got {dt}")
     gen = _rng(rng)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from lab.check import check_candidates, select
+from lab.check import check_candidates, select_candidate
 from lab.paths import SCENARIO_DIR
 from lab.scenario import Obstacle, load_scenario
 
@@ -57,7 +57,7 @@ def test_straight_path_through_the_lamp_is_flagged_and_a_detour_selected(faucet,
     assert high.min_clearance_m >= faucet.checks.clearance_margin_m
     assert high.reachable and high.ik_max_residual_m < faucet.checks.ik_tolerance_m
     assert high.q.shape == (faucet.checks.waypoints, 7) and high.t.shape == (200,)
-    sel = select(checks)
+    sel = select_candidate(checks)
     assert sel.method == "high" and sel.ties == []
 
 
@@ -71,7 +71,7 @@ def test_an_obstacle_on_every_route_gives_no_feasible_candidate(faucet, ik) -> N
     cands = {m: _detour(blocked, lift, name=m) for m, lift in [("none", 0.0), ("high", 0.15)]}
     checks = check_candidates(blocked, cands, _down(blocked), ik)
     assert not any(c.feasible for c in checks.values())
-    sel = select(checks)
+    sel = select_candidate(checks)
     assert sel.method is None
     assert sel.reasons[0] == "no feasible candidate"
     assert all("obstacle 'wall'" in r for r in sel.reasons[1:])
@@ -94,18 +94,28 @@ def test_orientations_per_method_q_start_and_a_held_object(faucet, ik) -> None:
     first = check_candidates(faucet, {"high": cand}, quats, ik)["high"]
     again = check_candidates(faucet, {"high": cand}, quats, ik, q_start=first.q[0])["high"]
     assert np.allclose(again.q, first.q, atol=1e-6)  # same branch from the same start
-    held = {"name": "tab", "shape": "box", "size": (0.04, 0.014, 0.03), "T_tcp_object": np.eye(4)}
-    carried = check_candidates(faucet, {"high": cand}, quats, ik, held_object=held)["high"]
-    assert carried.min_clearance_m <= first.min_clearance_m + 1e-12
+    # A tab between the fingers is shielded by them; a 30 cm rod hanging below the TCP is not.
+    for length, closest in ((0.03, first.min_clearance_link), (0.30, "tab")):
+        held = {"name": "tab", "shape": "box", "size": (0.04, 0.014, length),
+                "T_tcp_object": np.eye(4)}  # fmt: skip
+        carried = check_candidates(faucet, {"high": cand}, quats, ik, held_object=held)["high"]
+        assert carried.min_clearance_link == closest
+    assert first.feasible and first.min_clearance_link != "tab"
+    assert carried.min_clearance_m < 0.0 and not carried.feasible  # the rod hits the lamp
+    assert any("tab" in r and "lamp" in r for r in carried.reasons)
 
 
 @pytest.mark.parametrize(
-    "orientations",
-    [np.zeros(4), np.ones((3, 3)), {"other": np.array([1.0, 0, 0, 0])}],
+    ("orientations", "message"),
+    [
+        (np.zeros(4), "orientations for 'none' contain a zero quaternion"),
+        (np.ones((3, 3)), r"orientations for 'none' must be \(4,\) or \(n, 4\) xyzw, got \(3, 3\)"),
+        ({"other": np.array([1.0, 0, 0, 0])}, r"no entry for 'none' \(got \['other'\]\)"),
+    ],
     ids=["zero_quaternion", "wrong_shape", "missing_method"],
 )
-def test_bad_orientations_are_rejected(faucet, ik, orientations) -> None:
-    with pytest.raises((ValueError, KeyError)):
+def test_bad_orientations_are_named(faucet, ik, orientations, message) -> None:
+    with pytest.raises(ValueError, match=message):
         check_candidates(faucet, {"none": _detour(faucet, 0.0, name="none")}, orientations, ik)
 
 

@@ -18,6 +18,7 @@ from lab.demo.data import Demonstration, DemoSet
 from lab.demo.files import (
     COLUMNS,
     MIN_SAMPLES,
+    MAX_PERIOD_S,
     MIN_TWIST_DEMOS,
     DemoFileError,
     load_demo_file,
@@ -513,7 +514,7 @@ HOSTILE = {
     "npz-period-in-ms": (
         "npz",
         _npz_header_edit(sample_period_s=100.0),
-        "header.sample_period_s: got 100; expected at most 1 s (milliseconds?)",
+        f"header.sample_period_s: got 100; expected at most {MAX_PERIOD_S:g} s (milliseconds?)",
     ),
     "npz-deep-json": (
         "npz",
@@ -538,7 +539,7 @@ HOSTILE = {
     "csv-period-in-ms": (
         "csv",
         _header("# sample_period_s: 0.1", "# sample_period_s: 100"),
-        "header.sample_period_s: got '100'; expected at most 1 s",
+        f"header.sample_period_s: got '100'; expected at most {MAX_PERIOD_S:g} s",
     ),
     "csv-duplicate-key": (
         "csv",
@@ -628,7 +629,7 @@ def test_min_samples_is_the_learners(tmp_path, default_demos, scenario):
     fewer = DemoSet(small.approach, tuple(_cut(d, MIN_SAMPLES - 1) for d in small.twist))
     with pytest.raises(DemoFileError, match=f"samples: got {MIN_SAMPLES - 1}; expected at least"):
         save_demos(fewer, tmp_path / "fewer", sc)
-    with pytest.raises(ValueError, match=f"n >= {MIN_SAMPLES}"):
+    with pytest.raises(ValueError, match=f"at least {MIN_SAMPLES} rows, got shape"):
         learn_twist([d.pose6() for d in fewer.twist])
 
 
