@@ -1,4 +1,7 @@
-"""Data sheets of the screwed objects and materials (DESIGN.md section 5), pure data.
+"""Data sheets of the screwed objects and materials, pure data.
+
+What each object kind does with these numbers (grip height, width, symmetry, bodies) is
+``lab/models/objects.py``.
 
 Object frame convention: the origin is on the rotation axis at the fixture's top face (where the
 thread enters the fixture), z along the axis pointing out of the fixture. Tightening a right-hand
@@ -52,39 +55,9 @@ MATERIALS: dict[str, Material] = {
 # Bottle with a 28 mm PCO neck and its cap.
 CAP_DIAMETER_M = 0.030
 CAP_HEIGHT_M = 0.016
-CAP_PITCH_M = 0.0027
 NECK_DIAMETER_M = 0.028
 BOTTLE_DIAMETER_M = 0.070
 
 # Quarter-turn faucet handle: a flat tab on a stem, gripped across its thickness.
 FAUCET_TAB_SIZE_M = (0.040, 0.014, 0.030)  # length, thickness (between the pads), height
 FAUCET_STEM_HEIGHT_M = 0.020
-
-
-def grip_height_m(kind: str, size: str | None, advance_m: float) -> float:
-    """Height of the TCP above the object origin at the grasp, before turning.
-
-    The gripped part is raised so that the finger tips still clear the fixture by
-    ``FINGER_TIP_CLEARANCE_M`` after the object has advanced ``advance_m`` into it.
-    """
-    if kind == "bolt":
-        assert size is not None
-        h = BOLTS[size].head_height
-    elif kind == "bottle_cap":
-        h = CAP_HEIGHT_M
-    else:
-        h = FAUCET_TAB_SIZE_M[2]
-    bottom = abs(advance_m) + FINGER_TIP_CLEARANCE_M + max(0.0, TCP_ABOVE_FINGER_TIPS_M - h / 2)
-    if kind == "faucet":
-        bottom = max(bottom, FAUCET_STEM_HEIGHT_M)
-    return bottom + h / 2
-
-
-def grip_width_m(kind: str, size: str | None) -> float:
-    """Width between the pads when gripping (across flats, cap diameter, tab thickness)."""
-    if kind == "bolt":
-        assert size is not None
-        return BOLTS[size].across_flats
-    if kind == "bottle_cap":
-        return CAP_DIAMETER_M
-    return FAUCET_TAB_SIZE_M[1]

@@ -16,7 +16,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 from scipy.spatial.transform import Rotation
 
-from lab import catalog
+from lab.models.objects import object_model
 
 #: Reach check: the wrist point (A6 axis) must lie within this distance of the A2 axis point.
 A2_POINT_M = np.array([0.0, 0.0, 0.340])
@@ -343,8 +343,7 @@ class Scenario(_Model):
 
     @property
     def grip_height_m(self) -> float:
-        size = getattr(self.object, "size", None)
-        return catalog.grip_height_m(self.object.kind, size, self.expected_advance_m)
+        return object_model(self).grip_height_m(self.expected_advance_m)
 
     def T_base_object(self) -> np.ndarray:
         return self.object.pose.matrix()

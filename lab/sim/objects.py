@@ -1,8 +1,9 @@
-"""Object, fixture, pedestal and obstacle bodies, built from a scenario and the catalog.
+"""Object, fixture, pedestal and obstacle bodies, loaded into PyBullet from the object model.
 
-The URDF templates live in ``urdf/*.urdf.in``; this module fills them with the scenario's sizes,
-material mass and inertia (inertias clamped up, DESIGN.md section 6), writes the meshes the
-templates need (hex heads, obstacle surfaces) as ``.obj`` files into a temporary directory and
+What the object and its fixture are (template values, shapes, masses) comes from the kind's class
+in ``lab/models/objects.py``; this module fills the URDF template (``urdf/*.urdf.in``) with them
+(inertias clamped up, DESIGN.md section 6), writes the meshes the templates need (hex heads,
+obstacle surfaces) as ``.obj`` files into a temporary directory and
 loads everything into one PyBullet client. Every collision shape is also described as a
 :class:`BodyGeometry` (primitive or convex mesh in the base frame) so the FCL checker can rebuild
 the same scene without PyBullet.
@@ -20,10 +21,10 @@ from string import Template
 
 import numpy as np
 import pybullet as pb
-from scipy.spatial import ConvexHull
 from scipy.spatial.transform import Rotation
 
 from lab import catalog
+from lab.models.objects import hull_faces, object_model
 from lab.paths import URDF_DIR
 from lab.scenario import Obstacle, Scenario
 
@@ -38,17 +39,8 @@ AXIAL_FORCE_N = 5000.0
 #: *before* the constraint solve, which silently caps the torque a light head can take at about
 #: I * 100 / dt (~2 Nm here): an end stop or a thread would never see a larger push.
 MAX_JOINT_VELOCITY = 500.0
-#: Fixture block height [m] and the smallest footprint side [m].
-FIXTURE_HEIGHT_M = 0.05
-FIXTURE_MIN_SIDE_M = 0.08
 #: Pedestal (screw base / table column) footprint side [m]; it reaches down to the floor z = 0.
 PEDESTAL_SIDE_M = 0.08
-#: Thread engagement of a bolt's shank inside the fixture, in bolt diameters.
-SHANK_ENGAGEMENT_D = 1.2
-#: Bottle body below the object origin (the neck's base) [m], and the faucet's valve body [m].
-BOTTLE_BODY_HEIGHT_M = 0.15
-VALVE_BODY_SIZE_M = (0.08, 0.06, 0.05)
-FAUCET_STEM_RADIUS_M = 0.006
 #: Friction of the static scene (painted steel fixture, pedestal, obstacles).
 SCENE_FRICTION = 0.6
 #: Obstacle surface mesh resolution (latitude x longitude samples on the unit sphere).
@@ -118,24 +110,6 @@ class StaticBody:
 # ---------------------------------------------------------------------------------------------
 
 
-def hex_prism_mesh(across_flats: float, height: float) -> tuple[np.ndarray, np.ndarray]:
-    """Regular hexagonal prism centred at the origin, flats facing ±y (vertices on ±x).
-
-    With ``grasp_yaw_deg = 0`` the pads close along the object's y axis, so they land on two
-    opposite flats. Returns vertices (12, 3) m and triangles (20, 3).
-    """
-    r = across_flats / math.sqrt(3.0)  # circumradius
-    ang = np.arange(6) * math.pi / 3.0
-    ring = np.stack([r * np.cos(ang), r * np.sin(ang)], axis=1)
-    v = np.vstack(
-        [
-            np.hstack([ring, np.full((6, 1), -height / 2)]),
-            np.hstack([ring, np.full((6, 1), height / 2)]),
-        ]
-    )
-    return v, _hull_faces(v)
-
-
 def superquadric_mesh(
     semi_axes: tuple[float, float, float],
     exponents: tuple[int, int, int] = (1, 1, 1),
@@ -166,19 +140,7 @@ def superquadric_mesh(
         lo_t = np.where(inside, mid, lo_t)
         hi_t = np.where(inside, hi_t, mid)
     v = 0.5 * (lo_t + hi_t)[:, None] * dirs
-    return v, _hull_faces(v)
-
-
-def _hull_faces(v: np.ndarray) -> np.ndarray:
-    hull = ConvexHull(v)
-    faces = hull.simplices.copy()
-    # Orient every triangle outwards (for visuals; PyBullet takes the hull of the vertices).
-    centre = v.mean(axis=0)
-    for k, (i, j, m) in enumerate(faces):
-        n = np.cross(v[j] - v[i], v[m] - v[i])
-        if np.dot(n, v[i] - centre) < 0:
-            faces[k] = (i, m, j)
-    return faces
+    return v, hull_faces(v)
 
 
 def write_obj(path: Path, vertices: np.ndarray, faces: np.ndarray) -> Path:
@@ -225,137 +187,36 @@ def _offset(T: np.ndarray, z: float) -> np.ndarray:
     return out
 
 
-def _cylinder_inertia(m: float, r: float, length: float) -> tuple[float, float]:
-    """(I_xx = I_yy, I_zz) of a solid cylinder about its centre [kg m^2]."""
-    return m * (3 * r * r + length * length) / 12.0, m * r * r / 2.0
-
-
 # ---------------------------------------------------------------------------------------------
 # The screwed object
 # ---------------------------------------------------------------------------------------------
 
 
-def _lead(scenario: Scenario) -> float:
-    if scenario.thread is None:
-        return 0.0
-    hand = 1.0 if scenario.thread.hand == "right" else -1.0
-    return hand * scenario.pitch_m / (2.0 * math.pi)
-
-
 def load_object(scenario: Scenario, client: int, tmpdir: Path) -> ObjectBodies:
     """Fill the object's template, load it at ``scenario.T_base_object()`` with a fixed base."""
     obj = scenario.object
+    model = object_model(scenario)
     mat = catalog.MATERIALS[obj.material]
-    rho = mat.density
-    grip_z = scenario.grip_height_m
     clamps: dict[str, tuple[float, float]] = {}
     T_obj = scenario.T_base_object()
-    common = {
-        "material": obj.material,
-        "rgba": _RGBA[obj.material],
-        "carriage_mass": CARRIAGE_MASS,
-        "carriage_i": MIN_INERTIA,
-        "axial_force": AXIAL_FORCE_N,
-    }
-    # (link name, shape, size, z of the shape centre, vertices, faces) for BodyGeometry
-    shapes: list[tuple[str, str, tuple[float, ...], float, np.ndarray | None, np.ndarray | None]]
-    if obj.kind == "bolt":
-        spec = catalog.BOLTS[obj.size]
-        f, h = spec.across_flats, spec.head_height
-        v, fc = hex_prism_mesh(f, h)
-        mesh = write_obj(tmpdir / f"hex_{obj.size}.obj", v, fc)
-        m_head = rho * (math.sqrt(3.0) / 2.0) * f * f * h
-        ixx, izz = _clamp(
-            "bolt_head", (m_head * (5 * f * f / 72 + h * h / 12), m_head * 5 * f * f / 36), clamps
-        )
-        r_s = spec.diameter / 2.0
-        z_bottom = -SHANK_ENGAGEMENT_D * spec.diameter
-        z_top = grip_z - h / 2.0
-        length = z_top - z_bottom
-        m_shank = rho * math.pi * r_s * r_s * length
-        s_ixx, s_izz = _clamp("bolt_shank", _cylinder_inertia(m_shank, r_s, length), clamps)
-        urdf = _fill(
-            "bolt.urdf.in",
-            tmpdir / "object.urdf",
-            **common,
-            size=obj.size,
-            head_z=grip_z,
-            head_mass=m_head,
-            head_ixx=ixx,
-            head_izz=izz,
-            head_mesh=mesh.name,
-            shank_z=0.5 * (z_top + z_bottom),
-            shank_mass=m_shank,
-            shank_ixx=s_ixx,
-            shank_izz=s_izz,
-            shank_radius=r_s,
-            shank_length=length,
-        )
-        part = "bolt_head"
-        shapes = [
-            ("bolt_head", "convex", (2 * f / math.sqrt(3.0), f, h), grip_z, v, fc),
-            ("bolt_shank", "cylinder", (r_s, length), 0.5 * (z_top + z_bottom), None, None),
-        ]
-    elif obj.kind == "bottle_cap":
-        r, h = catalog.CAP_DIAMETER_M / 2.0, catalog.CAP_HEIGHT_M
-        m_cap = rho * math.pi * r * r * h  # a solid cap: heavier than a shell, still light
-        ixx, izz = _clamp("cap", _cylinder_inertia(m_cap, r, h), clamps)
-        urdf = _fill(
-            "bottle_cap.urdf.in",
-            tmpdir / "object.urdf",
-            **common,
-            cap_z=grip_z,
-            cap_mass=m_cap,
-            cap_ixx=ixx,
-            cap_izz=izz,
-            cap_radius=r,
-            cap_height=h,
-        )
-        part = "cap"
-        shapes = [("cap", "cylinder", (r, h), grip_z, None, None)]
-    else:
-        tx, ty, tz = catalog.FAUCET_TAB_SIZE_M
-        stem_h = grip_z - tz / 2.0
-        r_s = FAUCET_STEM_RADIUS_M
-        m_stem = rho * math.pi * r_s * r_s * stem_h
-        s_ixx, s_izz = _clamp("faucet_stem", _cylinder_inertia(m_stem, r_s, stem_h), clamps)
-        m_tab = rho * tx * ty * tz
-        t_ixx, t_iyy, t_izz = _clamp(
-            "faucet_tab",
-            (
-                m_tab * (ty * ty + tz * tz) / 12,
-                m_tab * (tx * tx + tz * tz) / 12,
-                m_tab * (tx * tx + ty * ty) / 12,
-            ),
-            clamps,
-        )
-        urdf = _fill(
-            "faucet.urdf.in",
-            tmpdir / "object.urdf",
-            **common,
-            stem_z=stem_h / 2.0,
-            stem_mass=m_stem,
-            stem_ixx=s_ixx,
-            stem_izz=s_izz,
-            stem_radius=r_s,
-            stem_height=stem_h,
-            tab_z=grip_z,
-            tab_mass=m_tab,
-            tab_ixx=t_ixx,
-            tab_iyy=t_iyy,
-            tab_izz=t_izz,
-            tab_x=tx,
-            tab_y=ty,
-            tab_zsize=tz,
-            stop_lower=math.radians(obj.end_stop_deg) * min(0.0, scenario.turn_sign),
-            stop_upper=math.radians(obj.end_stop_deg) * max(0.0, scenario.turn_sign),
-        )
-        part = "faucet_tab"
-        shapes = [
-            ("faucet_stem", "cylinder", (r_s, stem_h), stem_h / 2.0, None, None),
-            ("faucet_tab", "box", (tx, ty, tz), grip_z, None, None),
-        ]
-
+    desc = model.body(
+        scenario.grip_height_m,
+        mat.density,
+        lambda name, values: _clamp(name, values, clamps),
+        scenario.turn_sign,
+    )
+    for name, (v, fc) in desc.meshes.items():
+        write_obj(tmpdir / name, v, fc)
+    urdf = _fill(
+        desc.template,
+        tmpdir / "object.urdf",
+        material=obj.material,
+        rgba=_RGBA[obj.material],
+        carriage_mass=CARRIAGE_MASS,
+        carriage_i=MIN_INERTIA,
+        axial_force=AXIAL_FORCE_N,
+        **desc.values,
+    )
     pos, orn = _pose(T_obj)
     body = pb.loadURDF(
         str(urdf),
@@ -384,32 +245,27 @@ def load_object(scenario: Scenario, client: int, tmpdir: Path) -> ObjectBodies:
             pb.changeDynamics(body, j, maxJointVelocity=MAX_JOINT_VELOCITY, physicsClientId=client)
     geometry = [
         BodyGeometry(
-            name=name,
-            shape=shape,
-            size=size,
-            T_base=_offset(T_obj, z),
+            name=sh.link,
+            shape=sh.shape,
+            size=sh.size,
+            T_base=_offset(T_obj, sh.z),
             body=body,
-            link=by_link[name],
+            link=by_link[sh.link],
             moving=True,
-            vertices=verts,
-            faces=faces,
+            vertices=sh.vertices,
+            faces=sh.faces,
         )
-        for name, shape, size, z, verts, faces in shapes
+        for sh in desc.shapes
     ]
-    if obj.kind == "faucet":
-        friction = obj.friction_torque_nm
-    else:
-        assert scenario.thread is not None  # guaranteed by the scenario validator
-        friction = scenario.thread.friction_torque_nm
     return ObjectBodies(
         body=body,
         advance_joint=joints["advance"],
         turn_joint=joints["turn"],
-        part_link=by_link[part],
-        part_name=part,
+        part_link=by_link[desc.part],
+        part_name=desc.part,
         link_names=link_names,
-        lead_m_per_rad=_lead(scenario),
-        friction_torque_nm=friction,
+        lead_m_per_rad=model.lead_m_per_rad(scenario.thread),
+        friction_torque_nm=model.friction_torque_nm(scenario.thread),
         geometry=geometry,
         inertia_clamps=clamps,
     )
@@ -481,55 +337,13 @@ def _pedestal(client: int, tmpdir: Path, T_bottom: np.ndarray, side: float) -> S
 
 
 def load_scene(scenario: Scenario, client: int, tmpdir: Path) -> list[StaticBody]:
-    """Fixture (bolt block, bottle body + neck, or valve body) and the pedestal to the floor."""
-    obj = scenario.object
+    """The object kind's fixture (bolt block, bottle body + neck, valve body) and the pedestal."""
     T_obj = scenario.T_base_object()
-    grey = "0.55 0.57 0.60 1"
-    out: list[StaticBody] = []
-    if obj.kind == "bolt":
-        spec = catalog.BOLTS[obj.size]
-        side = max(FIXTURE_MIN_SIDE_M, 2.5 * spec.across_flats)
-        size: tuple[float, ...] = (side, side, FIXTURE_HEIGHT_M)
-        out.append(
-            _load_static(client, tmpdir, "fixture", "box", size, _offset(T_obj, -size[2] / 2), grey)
-        )
-        depth = FIXTURE_HEIGHT_M
-    elif obj.kind == "bottle_cap":
-        r = catalog.BOTTLE_DIAMETER_M / 2.0
-        h = BOTTLE_BODY_HEIGHT_M
-        out.append(
-            _load_static(
-                client,
-                tmpdir,
-                "fixture",
-                "cylinder",
-                (r, h),
-                _offset(T_obj, -h / 2),
-                "0.7 0.85 0.9 1",
-            )
-        )
-        # Only the neck's support ring is a shape: the threaded neck inside the cap is what the
-        # thread joint replaces, and a full neck would sit 1 mm beside the closed pads.
-        top = 0.5 * catalog.FINGER_TIP_CLEARANCE_M
-        rn = catalog.NECK_DIAMETER_M / 2.0
-        out.append(
-            _load_static(
-                client,
-                tmpdir,
-                "bottle_neck",
-                "cylinder",
-                (rn, top),
-                _offset(T_obj, top / 2),
-                "0.7 0.85 0.9 1",
-            )
-        )
-        depth = h
-    else:
-        size = VALVE_BODY_SIZE_M
-        out.append(
-            _load_static(client, tmpdir, "fixture", "box", size, _offset(T_obj, -size[2] / 2), grey)
-        )
-        depth = size[2]
+    parts, depth = object_model(scenario).fixture()
+    out = [
+        _load_static(client, tmpdir, p.name, p.shape, p.size, _offset(T_obj, p.z), p.rgba)
+        for p in parts
+    ]
     out.append(_pedestal(client, tmpdir, _offset(T_obj, -depth), PEDESTAL_SIDE_M))
     return out
 

@@ -15,7 +15,8 @@ from lab import catalog
 from lab.paths import SCENARIO_DIR
 from lab.scenario import Scenario, load_scenario
 from lab.sim.ik import IKSolver
-from lab.sim.objects import MIN_INERTIA, hex_prism_mesh, superquadric_mesh
+from lab.models.objects import hex_prism_mesh, object_model
+from lab.sim.objects import MIN_INERTIA, superquadric_mesh
 from lab.sim.world import DT, World, build_world
 
 FILES = sorted(SCENARIO_DIR.glob("*.yaml"))
@@ -192,7 +193,7 @@ def test_finger_pads_clear_the_fixture_at_the_grasp(path: Path, client: int, ik:
     res = ik.solve(T[:3, 3], Rotation.from_matrix(T[:3, :3]).as_quat())
     assert res.ok()
     w.robot.set_arm(res.q)
-    half = catalog.grip_width_m(sc.object.kind, getattr(sc.object, "size", None)) / 2
+    half = object_model(sc).grip_width_m / 2
     for j in w.robot.fingers:
         pb.resetJointState(w.robot.body, j, half + 3e-3, 0.0, physicsClientId=client)
     pb.performCollisionDetection(physicsClientId=client)
