@@ -24,7 +24,7 @@ import pybullet as pb
 from scipy.spatial.transform import Rotation
 from threadpoolctl import threadpool_limits
 
-from lab.execute import ExecutionPlan, execute, ideal_twist
+from lab.execution import ExecutionPlan, execute, ideal_twist
 from lab.paths import SCENARIO_DIR
 from lab.scenario import Scenario, load_scenario
 from lab.sim.ik import IKSolver

@@ -46,7 +46,7 @@ def _init() -> None:
     threadpool_limits(1)
     import lab.check
     import lab.demo.demonstrator
-    import lab.execute
+    import lab.execution
     import lab.learn
     import lab.pipeline
     import lab.sim.world

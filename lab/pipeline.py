@@ -35,7 +35,7 @@ from scipy.spatial.transform import Rotation
 from lab import report as rep
 from lab.check import check_candidates, select
 from lab.demo.demonstrator import demonstrate
-from lab.execute import ExecutionPlan, execute
+from lab.execution import ExecutionPlan, execute
 from lab.learn import (
     DMP,
     QuaternionDMP,

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from lab.exec.figures import ExecutionFigures
+from lab.measurements import ExecutionFigures
 from lab.scenario import Scenario
 
 #: A force-limited drive at ≥ this fraction of its data-sheet torque counts as saturated: the

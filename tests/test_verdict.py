@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from lab.exec.figures import ExecutionFigures
+from lab.measurements import ExecutionFigures
 from lab.paths import SCENARIO_DIR
 from lab.scenario import Scenario, load_scenario
 from lab.verdict import judge

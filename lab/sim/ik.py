@@ -88,6 +88,21 @@ class IKSolver:
         self.robot.set_arm(q)
         return self.robot.tcp_pose()
 
+    def jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Linear and angular TCP Jacobians (3, 7) in the base frame at arm joints ``q`` (7,)."""
+        r = self.robot
+        n = len(r.arm) + len(r.fingers)
+        lin, ang = pb.calculateJacobian(
+            r.body,
+            r.tcp,
+            [0.0, 0.0, 0.0],
+            [*np.asarray(q, dtype=float).tolist(), *([0.0] * len(r.fingers))],
+            [0.0] * n,
+            [0.0] * n,
+            physicsClientId=self.client,
+        )
+        return np.asarray(lin)[:, : len(r.arm)], np.asarray(ang)[:, : len(r.arm)]
+
     def _refine(self, seed: np.ndarray, p: np.ndarray, q_xyzw: np.ndarray) -> np.ndarray:
         r = self.robot
         q = seed.copy()

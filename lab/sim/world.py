@@ -8,15 +8,14 @@ description (what is where) is built once; the caller owns the simulation lifecy
 
 from __future__ import annotations
 
-import math
-import shutil
 import tempfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pybullet as pb
 
+from lab.models.objects import object_model
 from lab.scenario import Scenario
 from lab.sim.objects import (
     BodyGeometry,
@@ -27,7 +26,7 @@ from lab.sim.objects import (
     load_scene,
 )
 from lab.sim.robot import RobotModel, load_robot
-from lab.sim.thread import Thread
+from lab.sim.screw_thread import ScrewThread
 
 DT = 1.0 / 240.0
 GRAVITY = (0.0, 0.0, -9.81)
@@ -41,7 +40,7 @@ class World:
     scenario: Scenario
     robot: RobotModel
     object: ObjectBodies
-    thread: Thread
+    thread: ScrewThread
     #: Static bodies by semantic name: "fixture", "pedestal", "floor", "bottle_neck" (bottle).
     statics: dict[str, int]
     #: Obstacle bodies by the scenario's obstacle name.
@@ -55,7 +54,6 @@ class World:
     dt: float = DT
     solver_iterations: int = 50
     steps: int = 0
-    _tmpdir: Path | None = field(default=None, repr=False)
 
     # -- handles ------------------------------------------------------------------------------
     @property
@@ -165,15 +163,12 @@ class World:
         return out
 
     def remove(self) -> None:
-        """Remove this world's bodies from the client and delete its temporary files."""
+        """Remove this world's bodies from the client (the client stays the caller's)."""
         if pb.isConnected(self.client):
             bodies = {b for b, _ in self.names}
             for b in sorted(bodies, reverse=True):
                 pb.removeBody(b, physicsClientId=self.client)
         self.names = {}
-        if self._tmpdir is not None:
-            shutil.rmtree(self._tmpdir, ignore_errors=True)
-            self._tmpdir = None
 
     close = remove
 
@@ -223,67 +218,71 @@ def build_world(
     Sets gravity, ``dt = 1/240 s`` and the solver iterations; loads the robot at the origin
     (arm at q = 0, held; fingers open), the fixture and pedestal, the object with its thread
     (and the faucet's end stop), and the obstacles unless ``with_obstacles`` is False.
+
+    The filled URDFs and meshes go to a temporary folder that is deleted before this returns:
+    PyBullet reads them while loading and never again, so no world leaves files behind.
     """
     if not pb.isConnected(client):
         raise ValueError(f"PyBullet client {client} is not connected")
-    tmpdir = Path(tempfile.mkdtemp(prefix=f"screwlab_{scenario.name}_"))
-    try:
-        pb.setGravity(*GRAVITY, physicsClientId=client)
-        pb.setTimeStep(DT, physicsClientId=client)
-        pb.setPhysicsEngineParameter(numSolverIterations=solver_iterations, physicsClientId=client)
-        robot = load_robot(client)
-        _hold_robot(robot)
-        names: dict[tuple[int, int], str] = {
-            (robot.body, j): n for j, n in robot.link_names.items()
-        }
-        geometry: list[BodyGeometry] = []
-        statics: dict[str, int] = {}
+    with tempfile.TemporaryDirectory(prefix=f"screwlab_{scenario.name}_") as tmp:
+        return _build(scenario, client, Path(tmp), with_obstacles, solver_iterations)
 
-        floor_shape = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=client)
-        floor = pb.createMultiBody(0.0, floor_shape, physicsClientId=client)
-        statics["floor"] = floor
-        names[(floor, -1)] = "floor"
 
-        scene: list[StaticBody] = load_scene(scenario, client, tmpdir)
-        for s in scene:
-            statics[s.name] = s.body
-            names[(s.body, -1)] = s.name
-            geometry.append(s.geometry)
+def _build(
+    scenario: Scenario,
+    client: int,
+    tmpdir: Path,
+    with_obstacles: bool,
+    solver_iterations: int,
+) -> World:
+    """``build_world`` with the folder the filled templates and meshes are written to."""
+    pb.setGravity(*GRAVITY, physicsClientId=client)
+    pb.setTimeStep(DT, physicsClientId=client)
+    pb.setPhysicsEngineParameter(numSolverIterations=solver_iterations, physicsClientId=client)
+    robot = load_robot(client)
+    _hold_robot(robot)
+    names: dict[tuple[int, int], str] = {(robot.body, j): n for j, n in robot.link_names.items()}
+    geometry: list[BodyGeometry] = []
+    statics: dict[str, int] = {}
 
-        obj = load_object(scenario, client, tmpdir)
-        for link, n in obj.link_names.items():
-            names[(obj.body, link)] = n
-        geometry.extend(obj.geometry)
-        # The thread replaces the contact between the object and what it is screwed into.
-        for s in scene:
-            for link in obj.link_names:
-                pb.setCollisionFilterPair(obj.body, s.body, link, -1, 0, physicsClientId=client)
+    floor_shape = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=client)
+    floor = pb.createMultiBody(0.0, floor_shape, physicsClientId=client)
+    statics["floor"] = floor
+    names[(floor, -1)] = "floor"
 
-        obstacles: dict[str, int] = {}
-        if with_obstacles:
-            for o in scenario.obstacles:
-                s = load_obstacle(o, client, tmpdir)
-                obstacles[o.name] = s.body
-                names[(s.body, -1)] = s.name
-                geometry.append(s.geometry)
+    scene: list[StaticBody] = load_scene(scenario, client, tmpdir)
+    for s in scene:
+        statics[s.name] = s.body
+        names[(s.body, -1)] = s.name
+        geometry.append(s.geometry)
 
-        stop = None
-        if scenario.object.kind == "faucet":
-            end = math.radians(scenario.object.end_stop_deg)
-            stop = (0.0, end) if scenario.turn_sign > 0 else (-end, 0.0)
-        thread = Thread(
-            client=client,
-            body=obj.body,
-            turn_joint=obj.turn_joint,
-            advance_joint=obj.advance_joint,
-            lead_m_per_rad=obj.lead_m_per_rad,
-            friction_torque_nm=obj.friction_torque_nm,
-            stop_range_rad=stop,
-            dt=DT,
-        )
-    except Exception:
-        shutil.rmtree(tmpdir, ignore_errors=True)
-        raise
+    obj = load_object(scenario, client, tmpdir)
+    for link, n in obj.link_names.items():
+        names[(obj.body, link)] = n
+    geometry.extend(obj.geometry)
+    # The thread replaces the contact between the object and what it is screwed into.
+    for s in scene:
+        for link in obj.link_names:
+            pb.setCollisionFilterPair(obj.body, s.body, link, -1, 0, physicsClientId=client)
+
+    obstacles: dict[str, int] = {}
+    for o in scenario.obstacles if with_obstacles else ():
+        s = load_obstacle(o, client, tmpdir)
+        obstacles[o.name] = s.body
+        names[(s.body, -1)] = s.name
+        geometry.append(s.geometry)
+
+    stop = object_model(scenario).stop_range_rad(scenario.turn_sign)
+    thread = ScrewThread(
+        client=client,
+        body=obj.body,
+        turn_joint=obj.turn_joint,
+        advance_joint=obj.advance_joint,
+        lead_m_per_rad=obj.lead_m_per_rad,
+        friction_torque_nm=obj.friction_torque_nm,
+        stop_range_rad=stop,
+        dt=DT,
+    )
     world = World(
         client=client,
         scenario=scenario,
@@ -295,7 +294,6 @@ def build_world(
         names=names,
         geometry=geometry,
         solver_iterations=solver_iterations,
-        _tmpdir=tmpdir,
     )
     world.set_solver_iterations(solver_iterations)
     return world

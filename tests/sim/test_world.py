@@ -12,10 +12,10 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from lab import catalog
+from lab.models.objects import hex_prism_mesh, object_model
 from lab.paths import SCENARIO_DIR
 from lab.scenario import Scenario, load_scenario
 from lab.sim.ik import IKSolver
-from lab.models.objects import hex_prism_mesh, object_model
 from lab.sim.objects import MIN_INERTIA, superquadric_mesh
 from lab.sim.world import DT, World, build_world
 
@@ -224,3 +224,23 @@ def test_finger_pads_clear_the_fixture_at_the_grasp(path: Path, client: int, ik:
             physicsClientId=client,
         )
         assert min(p[8] for p in pts) > 0.0
+
+
+@pytest.mark.parametrize("path", FILES, ids=IDS)
+def test_no_temp_folder_outlives_a_world(
+    path: Path, client: int, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The filled templates and meshes are read while loading; the folder goes before return."""
+    import tempfile
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    sc, w = _build(path, client)
+    assert list(tmp_path.iterdir()) == []
+    w.step(5)  # the loaded bodies do not need the files
+    assert np.isfinite(w.object_angle())
+    with pytest.raises(ValueError, match="not connected"):
+        build_world(sc, 12345)
+    assert list(tmp_path.iterdir()) == []
+    with w:
+        pass
+    assert pb.getNumBodies(physicsClientId=client) == 0

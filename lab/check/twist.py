@@ -1,4 +1,4 @@
-"""Twist planning: the learned angle profile about the object axis, split into gripped segments.
+"""Twist feasibility, decided before physics: the angle profile, the grip yaw, the regrasp split.
 
 Why a profile and not the raw curve: the object's axis is fixed by the thread, and a
 position-controlled arm has no compliance, so commanding the learned curve's small off-axis
@@ -6,12 +6,15 @@ wobble (tremor the GMR did not remove) would push the pads against the thread's 
 skill's content is *how the angle evolves in time*; the executor keeps the TCP on the axis and
 follows that profile, and the off-axis deviation of the curve is reported (``TwistProfile``).
 
-A7 (±175°) limits how far one grip can turn. ``plan_twist`` picks the grasp yaw among the
-gripped part's symmetric equivalents (hex: 60°, faucet tab: 180°, round cap: any) so the turn
-fits, and when it cannot, splits the turn into segments with a regrasp between them (release,
-turn back by a multiple of the symmetry, re-grip). Every segment is checked by IK along the
-turn with warm starts and *unwrapped* joints: IK answers wrapped by 2π would hide that A7
-has to pass its limit.
+:func:`check_twist` is the one entry point. It slows the profile down uniformly if it asks A7
+for more than ``WRIST_SPEED_FRACTION`` of its data-sheet speed, and checks the turn against the
+object's end stop (``lab.models.objects``). A7 (±175°) limits how far one grip can turn:
+``plan_twist`` picks the grasp yaw among the gripped part's symmetric equivalents (hex: 60°,
+faucet tab: 180°, round cap: any) so the turn fits, and when it cannot, splits the turn into
+segments with a regrasp between them (release, turn back by a multiple of the symmetry,
+re-grip). Every segment is checked by IK along the turn with warm starts and *unwrapped*
+joints: IK answers wrapped by 2π would hide that A7 has to pass its limit. The executor
+(``lab.execution``) executes the :class:`TwistPlan` it is given.
 """
 
 from __future__ import annotations
@@ -20,13 +23,16 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as pb
 from scipy.spatial.transform import Rotation
 
+from lab.models.grasp import grip_pose, tcp_yaw_in_object
+from lab.models.objects import object_model
 from lab.scenario import Scenario
 from lab.sim.ik import IKSolver
 
 JOINT_NAMES = tuple(f"A{i}" for i in range(1, 8))
+#: Peak A7 speed of the twist profile and of the wrist moves, as a fraction of its data sheet.
+WRIST_SPEED_FRACTION = 0.8
 
 
 @dataclass(frozen=True)
@@ -64,7 +70,7 @@ class Segment:
 
 
 @dataclass(frozen=True)
-class TwistPlanResult:
+class SegmentPlan:
     """Segments of the turn, the regrasp count, and why it is infeasible (empty if fine)."""
 
     feasible: bool
@@ -75,12 +81,6 @@ class TwistPlanResult:
     @property
     def regrasps(self) -> int:
         return max(len(self.segments) - 1, 0)
-
-
-def tcp_yaw_in_object(T_base_object: np.ndarray, R_base_tcp: np.ndarray) -> float:
-    """Yaw ψ of the TCP about the object's +z: ``R_obj_tcp = Rz(ψ) · Rx(π)`` (grasp convention)."""
-    x = T_base_object[:3, :3].T @ R_base_tcp[:, 0]
-    return math.atan2(float(x[1]), float(x[0]))
 
 
 def profile_from_curve(scenario: Scenario, t: np.ndarray, T_curve: np.ndarray) -> TwistProfile:
@@ -97,26 +97,6 @@ def profile_from_curve(scenario: Scenario, t: np.ndarray, T_curve: np.ndarray) -
         off_axis_m=float(np.max(np.linalg.norm(radial, axis=1))),
         tilt_rad=float(np.max(tilt)),
     )
-
-
-def symmetry_rad(scenario: Scenario) -> float:
-    """Rotation that maps the gripped part onto itself between the pads (0: round)."""
-    kind = scenario.object.kind
-    if kind == "bolt":
-        return math.pi / 3.0
-    if kind == "faucet":
-        return math.pi
-    return 0.0
-
-
-def T_tcp(scenario: Scenario, psi: float, advance: float) -> np.ndarray:
-    """TCP pose gripping the part at yaw ``psi`` after the object advanced ``advance`` m."""
-    T = np.eye(4)
-    T[:3, :3] = (
-        Rotation.from_euler("z", psi) * Rotation.from_quat([1.0, 0.0, 0.0, 0.0])
-    ).as_matrix()
-    T[2, 3] = scenario.grip_height_m + advance
-    return scenario.T_base_object() @ T
 
 
 @dataclass(frozen=True)
@@ -155,7 +135,6 @@ def _pinned_ik(
     ik: IKSolver, T: np.ndarray, seed: np.ndarray, iterations: int = 20
 ) -> tuple[np.ndarray, float]:
     """Newton IK on A1..A6 with A7 pinned at ``seed[6]`` (square 6x6 Jacobian, shadow robot)."""
-    r = ik.robot
     q = np.asarray(seed, dtype=float).copy()
     R_des = Rotation.from_matrix(T[:3, :3])
     err = math.inf
@@ -166,16 +145,8 @@ def _pinned_ik(
         err = float(np.linalg.norm(e_p))
         if err < 1e-9 and np.linalg.norm(e_o) < 1e-8:
             break
-        lin, ang = pb.calculateJacobian(
-            r.body,
-            r.tcp,
-            [0.0, 0.0, 0.0],
-            [*q.tolist(), 0.0, 0.0],
-            [0.0] * 9,
-            [0.0] * 9,
-            physicsClientId=ik.client,
-        )
-        J = np.vstack([np.asarray(lin)[:, :6], np.asarray(ang)[:, :6]])
+        lin, ang = ik.jacobian(q)
+        J = np.vstack([lin[:, :6], ang[:, :6]])
         dq = np.linalg.solve(J.T @ J + 1e-10 * np.eye(6), J.T @ np.concatenate([e_p, e_o]))
         q[:6] += dq
     pos, _ = ik.fk(q)
@@ -201,25 +172,18 @@ def axis_kinematics(
     hs = np.arange(h_high, h_low - step_m, -step_m)
     hs = np.unique(np.concatenate([hs, [h_pre, h_low, h_high]]))[::-1]
     # Start exactly at the approach's end, then walk down (warm starts) and up.
-    q0, e0 = _pinned_ik(ik, T_tcp(scenario, psi_ref, h_pre), q_pre)
+    q0, e0 = _pinned_ik(ik, grip_pose(scenario, psi_ref, h_pre), q_pre)
     sols = {h_pre: q0}
     worst = e0
     for direction in (hs[hs < h_pre], hs[hs > h_pre][::-1]):
         q = q0
         for h in direction:
-            q, e = _pinned_ik(ik, T_tcp(scenario, psi_ref, float(h)), q)
+            q, e = _pinned_ik(ik, grip_pose(scenario, psi_ref, float(h)), q)
             sols[float(h)] = q
             worst = max(worst, e)
     h_sorted = np.array(sorted(sols))
     q16 = np.array([sols[h][:6] for h in h_sorted])
     return AxisKinematics(h_sorted, q16, float(q_pre[6]), psi_ref, worst)
-
-
-def _lead(scenario: Scenario) -> float:
-    if scenario.thread is None:
-        return 0.0
-    hand = 1.0 if scenario.thread.hand == "right" else -1.0
-    return hand * scenario.pitch_m / (2 * math.pi)
 
 
 def plan_twist(
@@ -229,20 +193,21 @@ def plan_twist(
     q_pre: np.ndarray,
     object_angle: float = 0.0,
     allow_regrasp: bool = True,
-) -> tuple[TwistPlanResult, AxisKinematics]:
+) -> tuple[SegmentPlan, AxisKinematics]:
     """Grasp yaw, segments and regrasps so every joint stays inside its usable range.
 
     ``q_pre`` (7,) rad is the approach's last joint vector (at the pre-grasp); ``object_angle``
-    rad the object's angle when it will be gripped. This is the plan-time A7 check of issue 6:
-    with ``allow_regrasp=False`` a turn beyond A7's range is rejected, the reason naming the
-    joint and the angle it would need; A1..A6 are checked along the axis (descent + advance).
+    rad the object's angle when it will be gripped. With ``allow_regrasp=False`` a turn beyond
+    A7's range is rejected, the reason naming the joint and the angle it would need; A1..A6
+    are checked along the axis (descent + advance).
     """
     margin = math.radians(scenario.checks.joint_margin_deg)
     lo = ik.robot.lower + margin
     hi = ik.robot.upper - margin
-    sym = symmetry_rad(scenario)
+    model = object_model(scenario)
+    sym = model.symmetry_rad
     total = profile.total
-    lead = _lead(scenario)
+    lead = model.lead_m_per_rad(scenario.thread)
     adv_total = lead * total
     kin = axis_kinematics(
         scenario,
@@ -313,4 +278,81 @@ def plan_twist(
             back = turn if sym == 0 else sym * round(turn / sym)
         segments.append(Segment(times[i], times[i + 1], bounds[i], bounds[i + 1], psi, back))
         psi = psi + turn - back
-    return TwistPlanResult(not reasons, tuple(reasons), tuple(segments), sym), kin
+    return SegmentPlan(not reasons, tuple(reasons), tuple(segments), sym), kin
+
+
+@dataclass(frozen=True)
+class TwistPlan:
+    """What the executor runs for the twist, and every reason the check found against it.
+
+    ``profile`` (retimed to the wrist's speed), ``segments`` (one per grip) and the axis
+    ``kinematics`` are what it follows; ``failures`` are the check's findings in report order
+    (A1..A7 ranges, IK, end stop). ``executable`` is False when the segments themselves do not
+    fit the joint ranges: then nothing is executed. An end-stop finding fails the verdict but
+    is executed (the physics shows what the stop does). ``object_angle`` rad is the object's
+    angle the plan assumed at the grip.
+    """
+
+    profile: TwistProfile
+    segments: SegmentPlan
+    kinematics: AxisKinematics
+    failures: tuple[str, ...]
+    object_angle: float = 0.0
+
+    @property
+    def executable(self) -> bool:
+        return self.segments.feasible
+
+    @property
+    def regrasps(self) -> int:
+        return self.segments.regrasps
+
+
+def wrist_limited(profile: TwistProfile, max_a7_speed: float) -> TwistProfile:
+    """``profile`` slowed down uniformly so A7 stays within ``WRIST_SPEED_FRACTION`` of
+    ``max_a7_speed`` rad/s (unchanged when it already does)."""
+    rate = np.max(np.abs(np.diff(profile.angle)) / np.diff(profile.t))
+    limit = WRIST_SPEED_FRACTION * max_a7_speed
+    if rate <= limit:
+        return profile
+    return TwistProfile(
+        profile.t * rate / limit, profile.angle, profile.off_axis_m, profile.tilt_rad
+    )
+
+
+def end_stop_problem(scenario: Scenario, profile: TwistProfile) -> str | None:
+    """Why the commanded turn passes the object's end stop, or None (no stop, or within it)."""
+    stop = object_model(scenario).end_stop_deg
+    commanded = abs(math.degrees(profile.total))
+    if stop is None or commanded <= stop:
+        return None
+    return f"the twist commands {commanded:.1f} deg, past the faucet's {stop:.1f} deg end stop"
+
+
+def check_twist(
+    scenario: Scenario,
+    ik: IKSolver,
+    twist_t: np.ndarray,
+    twist_T: np.ndarray,
+    q_pre: np.ndarray,
+    *,
+    object_angle: float = 0.0,
+    allow_regrasp: bool = True,
+) -> TwistPlan:
+    """Check a learned twist curve for this scenario before anything is executed.
+
+    ``twist_t (m,)`` s and ``twist_T (m,4,4)`` the transferred twist (TCP poses, base frame);
+    ``q_pre (7,)`` rad the approach's last joint vector; ``object_angle`` rad the object's
+    angle at the grip (0 for a world as built). ``allow_regrasp=False`` makes a turn beyond
+    A7's range a rejected plan instead of a regrasp plan.
+    """
+    profile = profile_from_curve(scenario, twist_t, twist_T)
+    profile = wrist_limited(profile, float(ik.robot.max_speed[6]))
+    segments, kin = plan_twist(
+        scenario, ik, profile, q_pre, object_angle=object_angle, allow_regrasp=allow_regrasp
+    )
+    failures = list(segments.reasons)
+    stop = end_stop_problem(scenario, profile)
+    if stop is not None:
+        failures.append(stop)
+    return TwistPlan(profile, segments, kin, tuple(failures), object_angle)

@@ -30,7 +30,7 @@ END_STOP_TOLERANCE_RAD = math.radians(0.5)
 
 
 @dataclass
-class Thread:
+class ScrewThread:
     """Coupling state of one object's turn/advance joint pair (angles unwrapped over steps)."""
 
     client: int

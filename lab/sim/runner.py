@@ -1,5 +1,8 @@
 """The physics loop of an execution: commands, one step, and what is measured on the way.
 
+The executor (``lab.execution``) decides what to command in which phase; this is the only
+place that sends its motor commands to PyBullet and reads the states back.
+
 Measured every step (cheap, one ``getJointStates`` call): joint positions, speeds and applied
 motor torques, for the peaks the verdict compares with the data sheet. Measured every
 ``sample_every`` steps: the trace sample, TCP pose, object angle and advance, slip, grip force
@@ -18,8 +21,8 @@ from operator import itemgetter
 import numpy as np
 import pybullet as pb
 
-from lab.exec.figures import PHASES, Trace
-from lab.exec.twist import tcp_yaw_in_object
+from lab.measurements import PHASES, Trace
+from lab.models.grasp import tcp_yaw_in_object
 from lab.sim.world import World
 
 #: Arm position-motor gains (velocity motor: v* = kp (q_t - q)/dt + kd (v_t - v)); 0.3 tracks a
@@ -87,6 +90,8 @@ class Runner:
     bare_wall: dict[str, float] = field(default_factory=dict)
     bench: bool = False
     replay_wall: dict[str, float] = field(default_factory=dict)
+    #: Contact solver iterations each phase ran with.
+    solver_iterations: dict[str, int] = field(default_factory=dict)
     _log: list = field(default_factory=list)
     _k: int = 0
     _physics: float = 0.0
@@ -170,9 +175,22 @@ class Runner:
                 physicsClientId=self.c,
             )
 
+    def finger_speeds(self) -> list[float]:
+        """Current speed of each finger joint [m/s]."""
+        states = pb.getJointStates(self.r.body, self.r.fingers, physicsClientId=self.c)
+        return [s[1] for s in states]
+
     # -- stepping ------------------------------------------------------------------------------
-    def begin(self, phase: str) -> None:
+    def begin(self, phase: str, solver_iterations: int | None = None) -> None:
+        """Start ``phase`` (a ``PHASES`` label), with that many solver iterations if given.
+
+        The previous phase is closed first, so a bench replay of it runs at its own setting.
+        """
         self._close_phase()
+        if solver_iterations is not None:
+            if self.world.solver_iterations != solver_iterations:
+                self.world.set_solver_iterations(solver_iterations)
+            self.solver_iterations[phase] = solver_iterations
         self._arm_cmd = (None, None)  # each phase sends its first arm command (bench replay)
         self.phase = phase
         self._phase_t0 = self.t
@@ -433,3 +451,12 @@ class Runner:
             clearance=arr("clearance", None),
             phase=np.asarray(r["phase"], dtype=np.int64).reshape(n),
         )
+
+
+def place_robot(world: World, q_arm: np.ndarray, finger_opening: float) -> None:
+    """Put the arm at ``q_arm`` (7,) rad and both fingers at ``finger_opening`` m, at rest,
+    without a physics step (the state an execution starts from)."""
+    r = world.robot
+    r.set_arm(q_arm)
+    for j in r.fingers:
+        pb.resetJointState(r.body, j, finger_opening, 0.0, physicsClientId=world.client)

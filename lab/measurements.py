@@ -1,8 +1,10 @@
 """What an execution measured: the figures the verdict judges and the trace the recorder draws.
 
-Plain data (no pybullet), so the verdict, the report and the recorder can import it cheaply.
-SI units inside; the few figures that the report shows in other units say so in their name
-(``_deg``, ``_mm``, ``_pct``), as DESIGN.md section 3 asks.
+Plain data (dataclasses of floats, tuples and NumPy arrays; no PyBullet, no execution code), so
+the verdict, the report and the recorder import it without starting a simulator. It lives
+outside ``lab/execution/`` because importing a module of a package runs the package's
+``__init__``. SI units inside; the few figures that the report shows in other units say so in
+their name (``_deg``, ``_mm``, ``_pct``).
 """
 
 from __future__ import annotations
@@ -83,7 +85,7 @@ class ExecutionFigures:
 
 @dataclass(frozen=True)
 class Trace:
-    """States sampled every ``Execution.trace_every`` physics steps, for the Rerun recorder.
+    """States sampled every ``sample_every`` physics steps of the execution, for the recorder.
 
     Shapes (k = number of samples): ``sim_time (k,)`` s from the start of the execution;
     ``q (k,7)`` rad arm joints; ``fingers (k,2)`` m finger joints (0 = closed);

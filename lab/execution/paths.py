@@ -1,6 +1,6 @@
-"""Joint-space motion under the data sheet's speed limits.
+"""Joint-space paths the executor follows, timed under the data sheet's speed limits.
 
-POSITION_CONTROL ignores the URDF velocity limits (DESIGN.md section 6), so a path is retimed
+POSITION_CONTROL ignores the URDF velocity limits, so a path is retimed
 here before it is commanded: uniformly, so its shape (the planned, checked path) is kept, and so
 that no joint's speed exceeds a fraction of its data-sheet limit. The motors are capped at the
 data-sheet torques, so a path the drives cannot follow shows up as saturation, not as a
@@ -24,20 +24,6 @@ class JointPath:
     @property
     def duration(self) -> float:
         return float(self.t[-1])
-
-    def sample(self, time: float) -> tuple[np.ndarray, np.ndarray]:
-        """Position ``(7,)`` rad and velocity ``(7,)`` rad/s at ``time`` (held after the end)."""
-        t, q = self.t, self.q
-        if time >= t[-1]:
-            return q[-1].copy(), np.zeros(q.shape[1])
-        if time <= t[0]:
-            time = float(t[0])
-        i = int(np.searchsorted(t, time, side="right")) - 1
-        i = min(max(i, 0), t.size - 2)
-        dt = t[i + 1] - t[i]
-        s = (time - t[i]) / dt
-        v = (q[i + 1] - q[i]) / dt
-        return q[i] + s * (q[i + 1] - q[i]), v
 
     def dense(self, dt: float, n: int) -> tuple[np.ndarray, np.ndarray]:
         """Targets at ``dt, 2 dt, ..., n dt``: positions ``(n,7)`` rad, velocities ``(n,7)`` rad/s.
@@ -104,13 +90,6 @@ def trim_still_tail(path: JointPath, tol_rad: float) -> JointPath:
     return JointPath(path.t[: k + 1].copy(), np.vstack([q[:k], q[-1:]]))
 
 
-def straight_path(q0: np.ndarray, q1: np.ndarray, duration: float, n: int = 50) -> JointPath:
-    """Smooth (minimum-jerk timed) joint interpolation from ``q0`` to ``q1``."""
-    s = np.linspace(0.0, 1.0, n)
-    blend = 10 * s**3 - 15 * s**4 + 6 * s**5
-    return JointPath(s * duration, q0[None, :] + blend[:, None] * (q1 - q0)[None, :])
-
-
-def min_jerk_duration(q0: np.ndarray, q1: np.ndarray, max_speed: np.ndarray, frac: float) -> float:
-    """Duration at which a minimum-jerk move peaks at ``frac`` of the speed limits (1.875 Δq/T)."""
-    return float(np.max(1.875 * np.abs(q1 - q0) / (frac * max_speed)))
+def min_jerk(s: np.ndarray) -> np.ndarray:
+    """Minimum-jerk blend ``10 s^3 - 15 s^4 + 6 s^5`` of ``s`` in [0, 1] (peak rate 1.875)."""
+    return 10 * s**3 - 15 * s**4 + 6 * s**5

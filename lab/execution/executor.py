@@ -1,0 +1,232 @@
+"""Run a checked plan in the world, phase by phase, and hand back what was measured."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from lab.check.twist import TwistPlan, TwistProfile, check_twist
+from lab.execution import phases
+from lab.execution.plan import ExecutionPlan
+from lab.measurements import ExecutionFigures, Trace
+from lab.models.objects import object_model
+from lab.scenario import Scenario
+from lab.sim.ik import IKSolver
+from lab.sim.runner import Runner, place_robot
+from lab.sim.world import World
+
+#: Pads stand off the part by this much per side when open [m].
+PAD_GAP_M = 0.006
+#: How far the world's object angle may differ from the one a given twist plan assumed [rad].
+OBJECT_ANGLE_TOL_RAD = 1e-9
+
+
+@dataclass(frozen=True)
+class Execution:
+    """The measured figures, the trace for the recorder, and the twist plan that was executed.
+
+    ``wall_s``/``steps`` per phase are timings (not part of the deterministic figures).
+    """
+
+    figures: ExecutionFigures
+    trace: Trace
+    twist_plan: TwistPlan
+    wall_s: dict[str, float] = field(default_factory=dict)
+    steps: dict[str, int] = field(default_factory=dict)
+    solver_iterations: dict[str, int] = field(default_factory=dict)
+    physics_wall_s: dict[str, float] = field(default_factory=dict)
+    bare_wall_s: dict[str, float] = field(default_factory=dict)
+    replay_wall_s: dict[str, float] = field(default_factory=dict)
+    plan_wall_s: float = 0.0
+
+    @property
+    def profile(self) -> TwistProfile:
+        return self.twist_plan.profile
+
+
+@dataclass(frozen=True)
+class _Measured:
+    """What the phases measured outside the runner's own accounts."""
+
+    turned: float
+    advance: float
+    grip_force: float
+    end_error_pct: float
+    end_error_m: float
+    release_disturbance: float
+
+
+def execute(
+    scenario: Scenario,
+    world: World,
+    plan: ExecutionPlan,
+    *,
+    ik: IKSolver | None = None,
+    sample_every: int = 8,
+    bench: bool = False,
+) -> Execution:
+    """Run the plan in ``world`` (freshly built for ``scenario``) and measure what happened.
+
+    The twist is executed as ``plan.twist`` says; without one it is checked here first
+    (:func:`lab.check.twist.check_twist` on ``ik``, a shadow-client IK service made and closed
+    here if not given). A twist plan that is not executable is not executed: the figures
+    carry its reasons (``executed=False``) and the verdict fails. ``bench=True`` also times a
+    bare ``stepSimulation`` loop per phase (bench/execute.py).
+    """
+    twist, plan_wall = _twist_plan(scenario, world, plan, ik)
+    opening = min(object_model(scenario).part_radius_m + PAD_GAP_M, world.robot.finger_stroke)
+    q_path = np.asarray(plan.approach_q, dtype=float)
+    place_robot(world, q_path[0], opening)
+    world.set_solver_iterations(phases.FREE_SOLVER_ITERATIONS)
+    run = Runner(world, sample_every=sample_every, bench=bench)
+    r = world.robot
+    run.command_fingers_position(opening, r.finger_force, phases.FINGER_OPEN_SPEED_M_S)
+    if not twist.executable:
+        return _not_executed(scenario, run, twist)
+    measured = _run_phases(scenario, run, plan, twist, opening)
+    return Execution(
+        figures=_figures(scenario, run, twist, measured, executed=True),
+        trace=run.trace(),
+        twist_plan=twist,
+        wall_s=dict(run.phase_wall),
+        steps=dict(run.phase_steps),
+        solver_iterations=dict(run.solver_iterations),
+        physics_wall_s=dict(run.physics_wall),
+        bare_wall_s=dict(run.bare_wall),
+        replay_wall_s=dict(run.replay_wall),
+        plan_wall_s=plan_wall,
+    )
+
+
+def _twist_plan(
+    scenario: Scenario, world: World, plan: ExecutionPlan, ik: IKSolver | None
+) -> tuple[TwistPlan, float]:
+    """The plan's twist check, or (none given) the check run now; and its wall time [s]."""
+    angle = world.object_angle()
+    if plan.twist is not None:
+        if abs(plan.twist.object_angle - angle) > OBJECT_ANGLE_TOL_RAD:
+            raise ValueError(
+                f"the twist plan assumes the object at {plan.twist.object_angle:.6f} rad, "
+                f"the world has it at {angle:.6f} rad: check the twist on this world"
+            )
+        return plan.twist, 0.0
+    own_ik = ik is None
+    solver = IKSolver() if ik is None else ik
+    try:
+        wall0 = time.perf_counter()
+        twist = check_twist(
+            scenario,
+            solver,
+            plan.twist_t,
+            plan.twist_T,
+            np.asarray(plan.approach_q, dtype=float)[-1],
+            object_angle=angle,
+            allow_regrasp=plan.allow_regrasp,
+        )
+        return twist, time.perf_counter() - wall0
+    finally:
+        if own_ik:
+            solver.close()
+
+
+def _run_phases(
+    scenario: Scenario, run: Runner, plan: ExecutionPlan, twist: TwistPlan, opening: float
+) -> _Measured:
+    """Approach, settle, then per grip descend/close/twist/release/turn back, then retract."""
+    world, r = run.world, run.r
+    q_path = np.asarray(plan.approach_q, dtype=float)
+    y0, _ = r.tcp_pose()
+    goal = (
+        np.asarray(plan.approach_goal, dtype=float)
+        if plan.approach_goal is not None
+        else scenario.T_base_pregrasp()[:3, 3]
+    )
+    phases.approach(run, plan.approach_t, q_path)
+    phases.settle(run, q_path[-1])
+    y_end, _ = r.tcp_pose()
+    end_error_m = float(np.linalg.norm(goal - y_end))
+    end_error_pct = 100.0 * end_error_m / float(np.linalg.norm(goal - y0))
+
+    kin, segments = twist.kinematics, twist.segments.segments
+    lead = object_model(scenario).lead_m_per_rad(scenario.thread)
+    h_pre = scenario.task.pregrasp_height_m
+    psi = kin.psi_ref
+    grip_forces: list[float] = []
+    for i, seg in enumerate(segments):
+        adv = world.object_advance()
+        if i == 0:
+            phases.descend(run, kin, h_pre, adv, psi, seg.psi0)
+        psi = seg.psi0
+        q_grip = kin.q(adv, psi)
+        grip_forces.append(phases.close(run, scenario, q_grip, "close" if i == 0 else "regrip"))
+        run.start_grip()
+        q_last = phases.twist(
+            run, kin, twist.profile, seg, warp=len(segments) > 1, lead=lead, psi=psi, q_grip=q_grip
+        )
+        psi = psi + (seg.angle1 - seg.angle0)
+        run.end_grip()
+        phases.release(run, q_last, opening)
+        if seg.turn_back_rad != 0.0:
+            psi = phases.turn_back(run, kin, psi, seg.turn_back_rad)
+    theta_release = world.object_angle()
+    phases.retract(run, kin, h_pre, psi)
+    run.finish()
+    theta_end = world.object_angle()
+    return _Measured(
+        turned=theta_end - run.theta_start,
+        advance=world.object_advance() - run.adv_start,
+        grip_force=min(grip_forces),
+        end_error_pct=end_error_pct,
+        end_error_m=end_error_m,
+        release_disturbance=abs(theta_end - theta_release),
+    )
+
+
+def _figures(
+    scenario: Scenario, run: Runner, twist: TwistPlan, m: _Measured, *, executed: bool
+) -> ExecutionFigures:
+    """The runner's accounts and the phases' measurements as the report's figures."""
+    r = run.r
+    return ExecutionFigures(
+        executed=executed,
+        plan_failures=twist.failures,
+        target_angle_deg=float(scenario.task.turn_deg),
+        turned_angle_deg=math.degrees(m.turned) * scenario.turn_sign,
+        axial_advance_mm=m.advance * 1000.0,
+        expected_advance_mm=scenario.expected_advance_m * 1000.0,
+        slip_deg=math.degrees(run.slip_total),
+        regrasps=twist.regrasps if executed else 0,
+        grip_force_commanded_n=float(scenario.grasp.force_n),
+        grip_force_reached_n=m.grip_force,
+        thread_coupling_error_mm=run.coupling_error * 1000.0,
+        executed_end_error_pct=m.end_error_pct,
+        executed_end_error_m=m.end_error_m,
+        executed_min_clearance_m=min(run.clearance.values(), default=math.inf),
+        clearance_by_obstacle_m=dict(run.clearance),
+        obstacle_contact=bool(run.contacts),
+        obstacle_contacts=tuple(sorted(run.contacts)),
+        end_stop_passed=run.end_stop,
+        max_object_angle_deg=math.degrees(run.max_abs_angle),
+        release_disturbance_deg=math.degrees(m.release_disturbance),
+        peak_joint_torque_nm=tuple(float(x) for x in run.peak_torque),
+        max_joint_torque_nm=tuple(float(x) for x in r.max_torque),
+        peak_joint_speed_deg_s=tuple(float(x) for x in np.degrees(run.peak_speed)),
+        max_joint_speed_deg_s=tuple(float(x) for x in np.degrees(r.max_speed)),
+        joint_min_deg=tuple(float(x) for x in np.degrees(run.q_min)),
+        joint_max_deg=tuple(float(x) for x in np.degrees(run.q_max)),
+        joint_lower_deg=tuple(float(x) for x in np.degrees(r.lower)),
+        joint_upper_deg=tuple(float(x) for x in np.degrees(r.upper)),
+        phase_sim_time_s=dict(run.phase_time),
+    )
+
+
+def _not_executed(scenario: Scenario, run: Runner, twist: TwistPlan) -> Execution:
+    """The figures of a plan that was rejected before the first step (NaN where unmeasured)."""
+    nan = math.nan
+    run.q_min[:] = np.nan
+    run.q_max[:] = np.nan
+    m = _Measured(0.0, 0.0, nan, nan, nan, 0.0)
+    return Execution(_figures(scenario, run, twist, m, executed=False), run.trace(), twist)

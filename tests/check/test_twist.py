@@ -1,0 +1,153 @@
+"""Twist feasibility before physics: axis kinematics, A7 range and regrasp split, end stop,
+wrist speed."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from lab.check.twist import (
+    WRIST_SPEED_FRACTION,
+    TwistProfile,
+    axis_kinematics,
+    check_twist,
+    end_stop_problem,
+    plan_twist,
+    profile_from_curve,
+    wrist_limited,
+)
+from lab.execution import ideal_twist
+from lab.paths import SCENARIO_DIR
+from lab.scenario import Scenario, load_scenario
+from lab.sim.ik import IKSolver
+
+
+def scenario(name: str, **updates: dict[str, float]) -> Scenario:
+    sc = load_scenario(SCENARIO_DIR / f"{name}.yaml")
+    changes = {k: getattr(sc, k).model_copy(update=v) for k, v in updates.items()}
+    return sc.model_copy(update=changes)
+
+
+def q_pregrasp(sc: Scenario, ik: IKSolver) -> np.ndarray:
+    T = sc.T_base_pregrasp()
+    return ik.solve(T[:3, 3], Rotation.from_matrix(T[:3, :3]).as_quat()).q
+
+
+def _profile(sc: Scenario, turn_deg: float | None = None, duration_s: float = 4.0) -> TwistProfile:
+    t, T = ideal_twist(sc, turn_deg=turn_deg, duration_s=duration_s)
+    return profile_from_curve(sc, t, T)
+
+
+def test_a7_yaws_the_tcp_about_the_axis_without_moving_it(ik: IKSolver) -> None:
+    q = q_pregrasp(scenario("bolt_m30_nylon"), ik)
+    p0, o0 = ik.fk(q)
+    q1 = q.copy()
+    q1[6] += 0.7
+    p1, o1 = ik.fk(q1)
+    np.testing.assert_allclose(p1, p0, atol=1e-9)
+    rotvec = (Rotation.from_quat(o1) * Rotation.from_quat(o0).inv()).as_rotvec()
+    np.testing.assert_allclose(rotvec, [0.0, 0.0, -0.7], atol=1e-6)
+
+
+def test_jacobian_matches_finite_differences(ik: IKSolver) -> None:
+    q = q_pregrasp(scenario("bolt_m30_nylon"), ik)
+    lin, ang = ik.jacobian(q)
+    assert lin.shape == ang.shape == (3, 7)
+    eps = 1e-3  # PyBullet's link states are single precision: a small step drowns in it
+    for j in range(7):
+        dq = np.zeros(7)
+        dq[j] = eps
+        p1, _ = ik.fk(q + dq)
+        p0, _ = ik.fk(q - dq)
+        np.testing.assert_allclose((p1 - p0) / (2 * eps), lin[:, j], atol=1e-4)
+
+
+def test_axis_kinematics_keeps_the_tcp_on_the_axis(ik: IKSolver) -> None:
+    sc = scenario("bolt_m20_steel")
+    kin = axis_kinematics(sc, ik, q_pregrasp(sc, ik), -0.004, sc.task.pregrasp_height_m)
+    T_obj = sc.T_base_object()
+    for h, psi in ((0.0, 0.3), (-0.0021, -2.0), (0.031, 1.0)):
+        p, _ = ik.fk(kin.q(h, psi))
+        d = p - T_obj[:3, 3]
+        radial = d - T_obj[:3, 2] * (d @ T_obj[:3, 2])
+        assert np.linalg.norm(radial) < 2e-6
+        assert d @ T_obj[:3, 2] == pytest.approx(sc.grip_height_m + h, abs=2e-6)
+
+
+@pytest.mark.parametrize(
+    ("name", "allow", "feasible", "regrasps"),
+    [
+        ("bottle_cap", False, False, 0),
+        ("bottle_cap", True, True, 1),
+        ("bolt_m30_nylon", False, True, 0),
+        ("faucet_obstacle", False, True, 0),
+    ],
+    ids=["cap-one-shot-rejected", "cap-regrasp-passes", "bolt-300-one-shot", "faucet-90"],
+)
+def test_plan_time_a7_check(
+    ik: IKSolver, name: str, allow: bool, feasible: bool, regrasps: int
+) -> None:
+    sc = scenario(name)
+    res, _ = plan_twist(sc, ik, _profile(sc), q_pregrasp(sc, ik), allow_regrasp=allow)
+    assert res.feasible is feasible
+    assert res.regrasps == regrasps
+    if not feasible:
+        assert any("A7 would need" in r and "regrasp" in r for r in res.reasons)
+
+
+def test_regrasp_segments_cover_the_turn_and_turn_back_by_the_symmetry(ik: IKSolver) -> None:
+    sc = scenario("bolt_m24_nylon", task={"turn_deg": 600.0})
+    res, kin = plan_twist(sc, ik, _profile(sc), q_pregrasp(sc, ik))
+    assert res.feasible, res.reasons
+    segs = res.segments
+    assert len(segs) == 2
+    assert segs[0].angle0 == 0.0 and segs[-1].angle1 == pytest.approx(-math.radians(600))
+    assert segs[0].t1 == segs[1].t0
+    back = segs[0].turn_back_rad
+    assert back / res.symmetry_rad == pytest.approx(round(back / res.symmetry_rad))
+    assert segs[-1].turn_back_rad == 0.0
+    hi = ik.robot.upper[6] - math.radians(sc.checks.joint_margin_deg)
+    for s in segs:
+        for psi in (s.psi0, s.psi0 + s.angle1 - s.angle0):
+            assert abs(kin.q7(psi)) <= hi + 1e-9
+
+
+def test_wrist_limited_slows_only_a_too_fast_profile() -> None:
+    t = np.linspace(0.0, 1.0, 11)
+    fast = TwistProfile(t, np.linspace(0.0, 6.0, 11), 0.0, 0.0)  # 6 rad/s
+    slow = wrist_limited(fast, max_a7_speed=math.radians(180))
+    rate = np.max(np.abs(np.diff(slow.angle)) / np.diff(slow.t))
+    assert rate == pytest.approx(WRIST_SPEED_FRACTION * math.radians(180))
+    np.testing.assert_array_equal(slow.angle, fast.angle)
+    gentle = TwistProfile(t, np.linspace(0.0, 0.5, 11), 0.0, 0.0)
+    assert wrist_limited(gentle, math.radians(180)) is gentle
+
+
+def test_end_stop_is_a_twist_check_failure(ik: IKSolver) -> None:
+    sc = scenario("faucet_obstacle")
+    assert end_stop_problem(sc, _profile(sc)) is None
+    past = _profile(sc, turn_deg=110.0)
+    assert end_stop_problem(sc, past) == (
+        "the twist commands 110.0 deg, past the faucet's 90.0 deg end stop"
+    )
+    assert (
+        end_stop_problem(scenario("bolt_m30_nylon"), _profile(scenario("bolt_m30_nylon"))) is None
+    )
+    t, T = ideal_twist(sc, turn_deg=110.0, duration_s=2.0)
+    plan = check_twist(sc, ik, t, T, q_pregrasp(sc, ik))
+    assert plan.executable  # the physics shows what the stop does; the verdict fails
+    assert plan.failures == (end_stop_problem(sc, plan.profile),)
+
+
+def test_check_twist_rejects_a_one_grip_cap_and_names_a7(ik: IKSolver) -> None:
+    sc = scenario("bottle_cap")
+    t, T = ideal_twist(sc)
+    plan = check_twist(sc, ik, t, T, q_pregrasp(sc, ik), allow_regrasp=False)
+    assert not plan.executable
+    assert plan.regrasps == 0
+    assert any("A7 would need" in f for f in plan.failures)
+    ok = check_twist(sc, ik, t, T, q_pregrasp(sc, ik))
+    assert ok.executable and ok.regrasps == 1 and ok.failures == ()

@@ -1,0 +1,57 @@
+"""Joint paths: uniform retiming to the speed limits, the still tail, the dense targets."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lab.execution.paths import JointPath, min_jerk, peak_speed, retime, trim_still_tail
+
+
+def test_retime_peaks_at_the_fraction_of_the_speed_limit() -> None:
+    t = np.linspace(0.0, 1.0, 50)
+    q = np.outer(np.sin(np.pi * t), np.linspace(0.5, 2.0, 7))
+    limits = np.radians([98, 98, 100, 130, 140, 180, 180])
+    path = retime(t, q, limits, 0.8)
+    ratio = peak_speed(path.t, path.q) / limits
+    assert ratio.max() == pytest.approx(0.8, rel=1e-9)
+    np.testing.assert_array_equal(path.q, q)
+
+
+def test_retime_refuses_a_path_without_duration() -> None:
+    with pytest.raises(ValueError, match="at least two samples"):
+        retime(np.zeros(1), np.zeros((1, 7)), np.ones(7), 0.8)
+
+
+def test_trim_still_tail_ends_where_the_path_ends_within_the_tolerance() -> None:
+    t = np.linspace(0.0, 20.0, 201)
+    s = 1.0 - np.exp(-t)  # moves, then creeps towards 1 for a long still tail
+    q = np.outer(s, np.linspace(0.5, 2.0, 7))
+    path = trim_still_tail(JointPath(t, q), 1e-5)
+    assert path.duration < 0.7 * t[-1]
+    np.testing.assert_array_equal(path.q[-1], q[-1])
+    np.testing.assert_array_equal(path.q[:-1], q[: path.q.shape[0] - 1])
+    k = path.q.shape[0] - 1
+    assert np.max(np.abs(q[k:] - q[-1])) <= 1e-5 < np.max(np.abs(q[k - 1] - q[-1]))
+    # A path still moving at its end is kept whole.
+    moving = trim_still_tail(JointPath(t, np.outer(t, np.ones(7))), 1e-5)
+    np.testing.assert_array_equal(moving.t, t)
+
+
+def test_dense_targets_interpolate_and_stop_at_the_end() -> None:
+    t = np.array([0.0, 1.0, 2.0])
+    q = np.outer([0.0, 1.0, 1.5], np.ones(7))
+    pos, vel = JointPath(t, q).dense(0.25, 12)
+    np.testing.assert_allclose(pos[:, 0], [0.25, 0.5, 0.75, 1.0, 1.125, 1.25, 1.375] + [1.5] * 5)
+    np.testing.assert_allclose(vel[:3, 0], 1.0)
+    np.testing.assert_allclose(vel[4:7, 0], 0.5)
+    np.testing.assert_array_equal(vel[7:], 0.0)
+
+
+def test_min_jerk_starts_and_stops_at_rest() -> None:
+    s = np.linspace(0.0, 1.0, 1001)
+    b = min_jerk(s)
+    assert b[0] == 0.0 and b[-1] == pytest.approx(1.0)
+    rate = np.gradient(b, s)
+    assert rate[0] == pytest.approx(0.0, abs=1e-5) and rate[-1] == pytest.approx(0.0, abs=1e-5)
+    assert rate.max() == pytest.approx(1.875, rel=1e-4)
