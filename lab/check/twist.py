@@ -186,6 +186,66 @@ def axis_kinematics(
     return AxisKinematics(h_sorted, q16, float(q_pre[6]), psi_ref, worst)
 
 
+def _axis_reasons(kin: AxisKinematics, lo: np.ndarray, hi: np.ndarray, tol_m: float) -> list[str]:
+    """Why A1..A6 along the axis leave their usable range ``[lo, hi]`` rad, or IK misses."""
+    reasons: list[str] = []
+    for j in range(6):
+        a, b = float(kin.q16[:, j].min()), float(kin.q16[:, j].max())
+        if a < lo[j] or b > hi[j]:
+            reasons.append(
+                f"grasp/twist: {JOINT_NAMES[j]} spans [{math.degrees(a):.1f}, "
+                f"{math.degrees(b):.1f}] deg along the axis, outside its usable "
+                f"[{math.degrees(lo[j]):.1f}, {math.degrees(hi[j]):.1f}] deg"
+            )
+    if kin.max_error_m > tol_m:
+        reasons.append(f"grasp/twist: IK misses the axis by {kin.max_error_m * 1000:.2f} mm")
+    return reasons
+
+
+def _grip_yaw(
+    kin: AxisKinematics, base_psi: float, sym: float, seg_turn: float, lo7: float, hi7: float
+) -> float:
+    """The symmetric equivalent of ``base_psi`` that centres the first stroke in A7's range.
+
+    A7 travels by ``-seg_turn``; a round part (``sym == 0``) can be gripped at any yaw.
+    """
+    q7_base = kin.q7(base_psi)
+    if sym > 0:
+        k_span = math.ceil(2 * math.pi / sym)
+        shifts = [k * sym for k in range(-k_span, k_span + 1)]
+    else:
+        ideal_start = 0.5 * (lo7 + hi7) + 0.5 * seg_turn  # centre the travel -seg_turn
+        shifts = [q7_base - ideal_start]
+
+    def fit(shift: float) -> float:
+        start = q7_base - shift
+        a, b = sorted((start, start - seg_turn))
+        return min(a - lo7, hi7 - b)
+
+    shift = max(shifts, key=lambda s: (round(fit(s), 9), -abs(s)))
+    return base_psi + shift
+
+
+def _split_times(profile: TwistProfile, bounds: list[float]) -> list[float]:
+    """Profile times where the turn first reaches each inner bound (plus both ends)."""
+    times = [float(profile.t[0])]
+    for b in bounds[1:-1]:
+        idx = int(np.argmax(np.abs(profile.angle) >= abs(b) - 1e-12))
+        times.append(float(profile.t[idx]))
+    times.append(float(profile.t[-1]))
+    return times
+
+
+def _a7_reason(label: str, q7: float, lim: float, upper: float, margin: float, n: int) -> str:
+    hint = "" if n > 1 else "; the turn needs a regrasp"
+    return (
+        f"{label}: A7 would need {math.degrees(q7):.1f} deg, beyond its "
+        f"{math.degrees(lim):.1f} deg usable limit (±"
+        f"{math.degrees(upper):.0f} deg - "
+        f"{math.degrees(margin):.0f} deg margin){hint}"
+    )
+
+
 def plan_twist(
     scenario: Scenario,
     ik: IKSolver,
@@ -202,77 +262,31 @@ def plan_twist(
     are checked along the axis (descent + advance).
     """
     margin = math.radians(scenario.checks.joint_margin_deg)
-    lo = ik.robot.lower + margin
-    hi = ik.robot.upper - margin
+    lo, hi = ik.robot.lower + margin, ik.robot.upper - margin
     model = object_model(scenario)
-    sym = model.symmetry_rad
-    total = profile.total
-    lead = model.lead_m_per_rad(scenario.thread)
-    adv_total = lead * total
-    kin = axis_kinematics(
-        scenario,
-        ik,
-        q_pre,
-        h_low=min(0.0, adv_total) - 0.002,
-        h_high=scenario.task.pregrasp_height_m + 0.002,
-    )
-    reasons: list[str] = []
-    for j in range(6):
-        a, b = float(kin.q16[:, j].min()), float(kin.q16[:, j].max())
-        if a < lo[j] or b > hi[j]:
-            reasons.append(
-                f"grasp/twist: {JOINT_NAMES[j]} spans [{math.degrees(a):.1f}, "
-                f"{math.degrees(b):.1f}] deg along the axis, outside its usable "
-                f"[{math.degrees(lo[j]):.1f}, {math.degrees(hi[j]):.1f}] deg"
-            )
-    if kin.max_error_m > scenario.checks.ik_tolerance_m:
-        reasons.append(f"grasp/twist: IK misses the axis by {kin.max_error_m * 1000:.2f} mm")
-
+    sym, total = model.symmetry_rad, profile.total
+    adv_total = model.lead_m_per_rad(scenario.thread) * total
+    h_high = scenario.task.pregrasp_height_m + 0.002
+    kin = axis_kinematics(scenario, ik, q_pre, h_low=min(0.0, adv_total) - 0.002, h_high=h_high)
+    reasons = _axis_reasons(kin, lo, hi, scenario.checks.ik_tolerance_m)
     lo7, hi7 = float(lo[6]), float(hi[6])
     capacity = hi7 - lo7
     n = 1
     if allow_regrasp and abs(total) > capacity:
         n = math.ceil(abs(total) / capacity - 1e-9)
     seg_turn = total / n
-    # A7 travels by -turn; choose the grip yaw among the part's symmetric equivalents so the
-    # first segment sits as centred in A7's range as possible.
     base_psi = math.radians(scenario.task.grasp_yaw_deg) + object_angle
-    q7_base = kin.q7(base_psi)
-    if sym > 0:
-        k_span = math.ceil(2 * math.pi / sym)
-        shifts = [k * sym for k in range(-k_span, k_span + 1)]
-    else:
-        ideal_start = 0.5 * (lo7 + hi7) + 0.5 * seg_turn  # centre the travel -seg_turn
-        shifts = [q7_base - ideal_start]
-
-    def fit(shift: float) -> float:
-        start = q7_base - shift
-        a, b = sorted((start, start - seg_turn))
-        return min(a - lo7, hi7 - b)
-
-    shift = max(shifts, key=lambda s: (round(fit(s), 9), -abs(s)))
-    psi = base_psi + shift
+    psi = _grip_yaw(kin, base_psi, sym, seg_turn, lo7, hi7)
     bounds = [i * seg_turn for i in range(n + 1)]
-    times = [float(profile.t[0])]
-    for b in bounds[1:-1]:
-        idx = int(np.argmax(np.abs(profile.angle) >= abs(b) - 1e-12))
-        times.append(float(profile.t[idx]))
-    times.append(float(profile.t[-1]))
+    times = _split_times(profile, bounds)
     segments: list[Segment] = []
     for i in range(n):
         turn = bounds[i + 1] - bounds[i]
-        q7a, q7b = kin.q7(psi), kin.q7(psi + turn)
         label = f"twist segment {i + 1}/{n}" if n > 1 else "one-shot twist"
-        for q7 in (q7a, q7b):
+        for q7 in (kin.q7(psi), kin.q7(psi + turn)):
             if q7 < lo7 or q7 > hi7:
                 lim = hi7 if q7 > hi7 else lo7
-                hint = "" if n > 1 else "; the turn needs a regrasp"
-                reasons.append(
-                    f"{label}: A7 would need {math.degrees(q7):.1f} deg, beyond its "
-                    f"{math.degrees(lim):.1f} deg usable limit (±"
-                    f"{math.degrees(ik.robot.upper[6]):.0f} deg - "
-                    f"{math.degrees(margin):.0f} deg margin){hint}"
-                )
+                reasons.append(_a7_reason(label, q7, lim, ik.robot.upper[6], margin, n))
         back = 0.0
         if i < n - 1:
             back = turn if sym == 0 else sym * round(turn / sym)
@@ -287,8 +301,8 @@ class TwistPlan:
 
     ``profile`` (retimed to the wrist's speed), ``segments`` (one per grip) and the axis
     ``kinematics`` are what it follows; ``failures`` are the check's findings in report order
-    (A1..A7 ranges, IK, end stop). ``executable`` is False when the segments themselves do not
-    fit the joint ranges: then nothing is executed. An end-stop finding fails the verdict but
+    (A1..A7 ranges, IK, end stop). ``executable`` is False when a joint range or the IK along
+    the axis fails: then nothing is executed. An end-stop finding fails the verdict but
     is executed (the physics shows what the stop does). ``object_angle`` rad is the object's
     angle the plan assumed at the grip.
     """

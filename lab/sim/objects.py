@@ -192,6 +192,38 @@ def _offset(T: np.ndarray, z: float) -> np.ndarray:
 # ---------------------------------------------------------------------------------------------
 
 
+def _load_articulated(
+    urdf: Path, T_obj: np.ndarray, friction: float, client: int
+) -> tuple[int, dict[str, int], dict[int, str]]:
+    """Load the filled object URDF with a fixed base; returns body, joints and link names."""
+    pos, orn = _pose(T_obj)
+    body = pb.loadURDF(
+        str(urdf),
+        basePosition=pos,
+        baseOrientation=orn,
+        useFixedBase=True,
+        # Implicit cylinders: the default tessellated hull makes a "round" cap a polygon whose
+        # edges wedge the pads (inverted contact normals on release) - found by the executor.
+        flags=pb.URDF_USE_INERTIA_FROM_FILE | pb.URDF_USE_IMPLICIT_CYLINDER,
+        physicsClientId=client,
+    )
+    joints: dict[str, int] = {}
+    link_names: dict[int, str] = {-1: "object_base"}
+    for j in range(pb.getNumJoints(body, physicsClientId=client)):
+        info = pb.getJointInfo(body, j, physicsClientId=client)
+        joints[info[1].decode()] = j
+        link_names[j] = info[12].decode()
+    pb.changeDynamics(body, -1, linearDamping=0.0, angularDamping=0.0, physicsClientId=client)
+    for j in link_names:
+        if j >= 0:
+            # Separate calls: combined with maxJointVelocity, the friction is not applied.
+            pb.changeDynamics(
+                body, j, lateralFriction=friction, jointDamping=0.0, physicsClientId=client
+            )
+            pb.changeDynamics(body, j, maxJointVelocity=MAX_JOINT_VELOCITY, physicsClientId=client)
+    return body, joints, link_names
+
+
 def load_object(scenario: Scenario, client: int, tmpdir: Path) -> ObjectBodies:
     """Fill the object's template, load it at ``scenario.T_base_object()`` with a fixed base."""
     obj = scenario.object
@@ -217,32 +249,8 @@ def load_object(scenario: Scenario, client: int, tmpdir: Path) -> ObjectBodies:
         axial_force=AXIAL_FORCE_N,
         **desc.values,
     )
-    pos, orn = _pose(T_obj)
-    body = pb.loadURDF(
-        str(urdf),
-        basePosition=pos,
-        baseOrientation=orn,
-        useFixedBase=True,
-        # Implicit cylinders: the default tessellated hull makes a "round" cap a polygon whose
-        # edges wedge the pads (inverted contact normals on release) - found by the executor.
-        flags=pb.URDF_USE_INERTIA_FROM_FILE | pb.URDF_USE_IMPLICIT_CYLINDER,
-        physicsClientId=client,
-    )
-    joints: dict[str, int] = {}
-    link_names: dict[int, str] = {-1: "object_base"}
-    for j in range(pb.getNumJoints(body, physicsClientId=client)):
-        info = pb.getJointInfo(body, j, physicsClientId=client)
-        joints[info[1].decode()] = j
-        link_names[j] = info[12].decode()
+    body, joints, link_names = _load_articulated(urdf, T_obj, mat.friction, client)
     by_link = {n: j for j, n in link_names.items()}
-    pb.changeDynamics(body, -1, linearDamping=0.0, angularDamping=0.0, physicsClientId=client)
-    for j in link_names:
-        if j >= 0:
-            # Separate calls: combined with maxJointVelocity, the friction is not applied.
-            pb.changeDynamics(
-                body, j, lateralFriction=mat.friction, jointDamping=0.0, physicsClientId=client
-            )
-            pb.changeDynamics(body, j, maxJointVelocity=MAX_JOINT_VELOCITY, physicsClientId=client)
     geometry = [
         BodyGeometry(
             name=sh.link,

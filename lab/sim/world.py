@@ -228,6 +228,20 @@ def build_world(
         return _build(scenario, client, Path(tmp), with_obstacles, solver_iterations)
 
 
+def _screw_thread(scenario: Scenario, obj: ObjectBodies, client: int) -> ScrewThread:
+    """The turn/advance coupling of the loaded object, with the kind's end stop if it has one."""
+    return ScrewThread(
+        client=client,
+        body=obj.body,
+        turn_joint=obj.turn_joint,
+        advance_joint=obj.advance_joint,
+        lead_m_per_rad=obj.lead_m_per_rad,
+        friction_torque_nm=obj.friction_torque_nm,
+        stop_range_rad=object_model(scenario).stop_range_rad(scenario.turn_sign),
+        dt=DT,
+    )
+
+
 def _build(
     scenario: Scenario,
     client: int,
@@ -249,7 +263,6 @@ def _build(
     floor = pb.createMultiBody(0.0, floor_shape, physicsClientId=client)
     statics["floor"] = floor
     names[(floor, -1)] = "floor"
-
     scene: list[StaticBody] = load_scene(scenario, client, tmpdir)
     for s in scene:
         statics[s.name] = s.body
@@ -272,17 +285,7 @@ def _build(
         names[(s.body, -1)] = s.name
         geometry.append(s.geometry)
 
-    stop = object_model(scenario).stop_range_rad(scenario.turn_sign)
-    thread = ScrewThread(
-        client=client,
-        body=obj.body,
-        turn_joint=obj.turn_joint,
-        advance_joint=obj.advance_joint,
-        lead_m_per_rad=obj.lead_m_per_rad,
-        friction_torque_nm=obj.friction_torque_nm,
-        stop_range_rad=stop,
-        dt=DT,
-    )
+    thread = _screw_thread(scenario, obj, client)
     world = World(
         client=client,
         scenario=scenario,
