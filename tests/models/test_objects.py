@@ -57,7 +57,8 @@ def test_bolt_facts_come_from_the_iso_table(size: str) -> None:
     assert m.part_radius_m == pytest.approx(max(math.hypot(x, y) for x, y, _ in v))
     assert m.symmetry_rad == pytest.approx(math.radians(60))
     assert m.pitch_problem(spec.pitch * 1000) is None
-    assert "pitch" in (m.pitch_problem(spec.pitch * 1000 + 0.5) or "")
+    problem = m.pitch_problem(spec.pitch * 1000 + 0.5)
+    assert problem is not None and f"{spec.pitch * 1000:g} mm pitch" in problem
 
 
 def test_grip_symmetries_and_end_stops() -> None:
@@ -97,9 +98,7 @@ def test_grip_height_keeps_the_finger_tips_clear(path) -> None:
     part_bottom = h - m.part_height_m / 2
     # the lower of finger tips and part bottom clears the fixture after the full advance
     lowest = min(tips, part_bottom) - abs(sc.expected_advance_m)
-    assert lowest == pytest.approx(catalog.FINGER_TIP_CLEARANCE_M) or lowest > (
-        catalog.FINGER_TIP_CLEARANCE_M
-    )
+    assert lowest >= catalog.FINGER_TIP_CLEARANCE_M - 1e-12
     assert part_bottom >= m.min_grip_bottom_m - 1e-12
 
 
