@@ -227,12 +227,20 @@ def _grip_yaw(
 
 
 def _split_times(profile: TwistProfile, bounds: list[float]) -> list[float]:
-    """Profile times where the turn first reaches each inner bound (plus both ends)."""
-    times = [float(profile.t[0])]
+    """Profile times where the turn first reaches each inner bound (plus both ends).
+
+    Interpolated between the samples around the crossing, so ``profile.at(time)`` is the bound
+    itself: a stroke then turns exactly its segment, and the wrist yaw the next move starts
+    from is the one the stroke ended at (a split at the next sample would leave the wrist up
+    to one sample's rotation beyond the plan, which the turn-back would command as a jump).
+    """
+    t, a = profile.t, np.abs(profile.angle)
+    times = [float(t[0])]
     for b in bounds[1:-1]:
-        idx = int(np.argmax(np.abs(profile.angle) >= abs(b) - 1e-12))
-        times.append(float(profile.t[idx]))
-    times.append(float(profile.t[-1]))
+        i = int(np.argmax(a >= abs(b) - 1e-12))
+        w = (abs(b) - a[i - 1]) / (a[i] - a[i - 1]) if i > 0 and a[i] > a[i - 1] else 1.0
+        times.append(float(t[i - 1] + min(max(w, 0.0), 1.0) * (t[i] - t[i - 1])))
+    times.append(float(t[-1]))
     return times
 
 

@@ -163,10 +163,9 @@ def _run_phases(
         q_grip = kin.q(adv, psi)
         grip_forces.append(phases.close(run, scenario, q_grip, "close" if i == 0 else "regrip"))
         run.start_grip()
-        q_last = phases.twist(
+        q_last, psi = phases.twist(
             run, kin, twist.profile, seg, warp=len(segments) > 1, lead=lead, psi=psi, q_grip=q_grip
         )
-        psi = psi + (seg.angle1 - seg.angle0)
         run.end_grip()
         phases.release(run, q_last, opening)
         if seg.turn_back_rad != 0.0:

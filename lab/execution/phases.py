@@ -164,14 +164,14 @@ def twist(
     lead: float,
     psi: float,
     q_grip: np.ndarray,
-) -> np.ndarray:
+) -> tuple[np.ndarray, float]:
     """One gripped stroke: A7 follows the profile over ``seg``, A1..A6 the thread's advance.
 
     The advance is predicted from the commanded angle corrected by the measured slip, so the
     pads do not fight the thread. With ``warp`` (a regrasp cuts the profile where the wrist is
     moving) the stroke is re-timed by a minimum-jerk time warp so it starts and stops at rest
     (angles in the learned order, never faster than the learned peak rate). Returns the last
-    commanded joints (7,) rad, held for ``STROKE_HOLD_S``.
+    commanded joints (7,) rad, held for ``STROKE_HOLD_S``, and the yaw [rad] they command.
     """
     run.begin("twist", CONTACT_SOLVER_ITERATIONS)
     world, every = run.world, run.sample_every
@@ -181,7 +181,7 @@ def twist(
     duration = WARP_STRETCH * span if warp else span
     n = math.ceil(duration / run.dt)
     q_prev = q_grip
-    slip = 0.0
+    slip = turn = 0.0
     for k in range(n + 1):
         s = min((k + 1) * run.dt / duration, 1.0)
         tau = seg.t0 + span * (float(min_jerk(np.array(s))) if warp else s)
@@ -194,7 +194,7 @@ def twist(
         q_prev = q_cmd
         run.step()
     hold(run, q_prev, STROKE_HOLD_S)
-    return q_prev
+    return q_prev, psi + turn
 
 
 def release(run: Runner, q_hold: np.ndarray, opening: float) -> None:

@@ -3,6 +3,7 @@ wrist speed."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -99,20 +100,27 @@ def test_plan_time_a7_check(
 
 
 def test_regrasp_segments_cover_the_turn_and_turn_back_by_the_symmetry(ik: IKSolver) -> None:
-    sc = scenario("bolt_m24_nylon", task={"turn_deg": 600.0})
-    res, kin = plan_twist(sc, ik, _profile(sc), q_pregrasp(sc, ik))
+    sc = scenario("bolt_m24_nylon", task={"turn_deg": 900.0})
+    profile = _profile(sc)
+    res, kin = plan_twist(sc, ik, profile, q_pregrasp(sc, ik))
     assert res.feasible, res.reasons
     segs = res.segments
-    assert len(segs) == 2
-    assert segs[0].angle0 == 0.0 and segs[-1].angle1 == pytest.approx(-math.radians(600))
-    assert segs[0].t1 == segs[1].t0
-    back = segs[0].turn_back_rad
-    assert back / res.symmetry_rad == pytest.approx(round(back / res.symmetry_rad))
+    assert len(segs) == 3
+    assert segs[0].angle0 == 0.0 and segs[-1].angle1 == pytest.approx(-math.radians(900))
+    assert all(a.t1 == b.t0 for a, b in itertools.pairwise(segs))
+    for s in segs[:-1]:
+        back = s.turn_back_rad
+        assert back / res.symmetry_rad == pytest.approx(round(back / res.symmetry_rad))
     assert segs[-1].turn_back_rad == 0.0
     hi = ik.robot.upper[6] - math.radians(sc.checks.joint_margin_deg)
     for s in segs:
         for psi in (s.psi0, s.psi0 + s.angle1 - s.angle0):
             assert abs(kin.q7(psi)) <= hi + 1e-9
+    # each stroke turns exactly its segment: a split between two samples is interpolated
+    assert segs[0].t1 not in set(profile.t.tolist())
+    for s in segs:
+        turned = profile.at(s.t1) - profile.at(s.t0)
+        assert turned == pytest.approx(s.angle1 - s.angle0, abs=1e-12)
 
 
 def test_wrist_limited_slows_only_a_too_fast_profile() -> None:

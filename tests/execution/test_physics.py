@@ -120,6 +120,8 @@ def test_cap_full_turn_with_a_regrasp(ik: IKSolver) -> None:
     assert verdict.passed, verdict.failures
     assert f.regrasps == 1
     assert f.turned_angle_deg == pytest.approx(360.0, abs=3.0)
+    # the turn-back and the retract start where the stroke ended: no commanded jump of A7
+    assert f.peak_joint_speed_deg_s[6] <= 0.8 * f.max_joint_speed_deg_s[6] * 1.01
 
 
 def test_rejected_twist_is_a_verdict_not_a_crash(ik: IKSolver) -> None:
