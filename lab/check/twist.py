@@ -26,7 +26,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from lab.models.grasp import grip_pose, tcp_yaw_in_object
-from lab.models.objects import object_model
+from lab.models.objects import END_STOP_TOLERANCE_DEG, object_model
 from lab.scenario import Scenario
 from lab.sim.ik import IKSolver
 
@@ -343,12 +343,19 @@ def wrist_limited(profile: TwistProfile, max_a7_speed: float) -> TwistProfile:
 
 
 def end_stop_problem(scenario: Scenario, profile: TwistProfile) -> str | None:
-    """Why the commanded turn passes the object's end stop, or None (no stop, or within it)."""
+    """Why the commanded turn passes the object's end stop, or None (no stop, or at/within it).
+
+    A learned turn to the stop ends a rounding error either side of it: within
+    ``END_STOP_TOLERANCE_DEG`` it is at the stop (the pads give that little, as slip).
+    """
     stop = object_model(scenario).end_stop_deg
     commanded = abs(math.degrees(profile.total))
-    if stop is None or commanded <= stop:
+    if stop is None or commanded <= stop + END_STOP_TOLERANCE_DEG:
         return None
-    return f"the twist commands {commanded:.1f} deg, past the faucet's {stop:.1f} deg end stop"
+    return (
+        f"the twist commands {commanded:.1f} deg, past the faucet's {stop:.1f} deg end stop "
+        f"(by more than {END_STOP_TOLERANCE_DEG:g} deg)"
+    )
 
 
 def check_twist(

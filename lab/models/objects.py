@@ -34,6 +34,9 @@ SHANK_ENGAGEMENT_D = 1.2
 BOTTLE_BODY_HEIGHT_M = 0.15
 VALVE_BODY_SIZE_M = (0.08, 0.06, 0.05)
 FAUCET_STEM_RADIUS_M = 0.006
+#: A turn that ends within this of a hard end stop is at the stop, not past it [deg]; the
+#: simulated stop (``lab/sim/screw_thread.py``) counts an overshoot beyond it as passed.
+END_STOP_TOLERANCE_DEG = 0.5
 #: Fixture colours (RGBA strings as the URDF templates take them).
 GREY = "0.55 0.57 0.60 1"
 GLASS = "0.7 0.85 0.9 1"

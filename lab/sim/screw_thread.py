@@ -20,13 +20,15 @@ from dataclasses import dataclass, field
 
 import pybullet as pb
 
+from lab.models.objects import END_STOP_TOLERANCE_DEG
+
 #: Prismatic thread motor: position gain, velocity gain, force limit [N].
 THREAD_POSITION_GAIN = 1.0
 THREAD_VELOCITY_GAIN = 1.0
 THREAD_FORCE_N = 5000.0
 #: End stop: holding torque of the stop [Nm] and the overshoot counted as "exceeded" [rad].
 END_STOP_TORQUE_NM = 30.0
-END_STOP_TOLERANCE_RAD = math.radians(0.5)
+END_STOP_TOLERANCE_RAD = math.radians(END_STOP_TOLERANCE_DEG)
 
 
 @dataclass

@@ -139,7 +139,7 @@ def test_end_stop_is_a_twist_check_failure(ik: IKSolver) -> None:
     assert end_stop_problem(sc, _profile(sc)) is None
     past = _profile(sc, turn_deg=110.0)
     assert end_stop_problem(sc, past) == (
-        "the twist commands 110.0 deg, past the faucet's 90.0 deg end stop"
+        "the twist commands 110.0 deg, past the faucet's 90.0 deg end stop (by more than 0.5 deg)"
     )
     assert (
         end_stop_problem(scenario("bolt_m30_nylon"), _profile(scenario("bolt_m30_nylon"))) is None
@@ -148,6 +148,18 @@ def test_end_stop_is_a_twist_check_failure(ik: IKSolver) -> None:
     plan = check_twist(sc, ik, t, T, q_pregrasp(sc, ik))
     assert plan.executable  # the physics shows what the stop does; the verdict fails
     assert plan.failures == (end_stop_problem(sc, plan.profile),)
+
+
+@pytest.mark.parametrize(
+    ("turn_deg", "past"), [(89.7, False), (90.0, False), (90.49, False), (90.51, True)]
+)
+def test_a_turn_to_the_stop_is_at_the_stop_within_the_stated_tolerance(
+    turn_deg: float, past: bool
+) -> None:
+    sc = scenario("faucet_obstacle")
+    t = np.linspace(0.0, 1.0, 11)
+    profile = TwistProfile(t, np.linspace(0.0, math.radians(turn_deg), 11), 0.0, 0.0)
+    assert (end_stop_problem(sc, profile) is not None) is past
 
 
 def test_check_twist_rejects_a_one_grip_cap_and_names_a7(ik: IKSolver) -> None:

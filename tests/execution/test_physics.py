@@ -104,7 +104,10 @@ def test_faucet_past_its_stop_is_caught(ik: IKSolver) -> None:
     sc = scenario("faucet_obstacle")
     f = run(sc, ik, turn_deg=110.0, duration_s=2.0).figures
     failures = judge(sc, f).failures
-    assert "the twist commands 110.0 deg, past the faucet's 90.0 deg end stop" in failures
+    stop = (
+        "the twist commands 110.0 deg, past the faucet's 90.0 deg end stop (by more than 0.5 deg)"
+    )
+    assert stop in failures
     # The stop is physical: the handle stays at it and the pads slip by the 20 deg it lacks.
     assert f.executed and not f.end_stop_passed
     assert 89.5 < f.max_object_angle_deg < 90.5
