@@ -66,6 +66,11 @@ class ExecutionFigures:
     joint_lower_deg: tuple[float, ...]
     joint_upper_deg: tuple[float, ...]
     phase_sim_time_s: dict[str, float] = field(default_factory=dict)
+    #: Phases whose time base was scaled to keep their commanded joint speeds within the data
+    #: sheet (with the executor's speed fraction): executed / planned duration. The approach
+    #: is always scaled (its peak set to the fraction, faster or slower than planned); the
+    #: twist is listed only when its learned profile asked the wrist for more.
+    retimed: dict[str, float] = field(default_factory=dict)
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready dict: infinities (no obstacle) become ``None``."""

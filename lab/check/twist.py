@@ -320,6 +320,8 @@ class TwistPlan:
     kinematics: AxisKinematics
     failures: tuple[str, ...]
     object_angle: float = 0.0
+    #: Executed / learned duration of the profile (> 1 when the wrist's speed limit slowed it).
+    time_scale: float = 1.0
 
     @property
     def executable(self) -> bool:
@@ -375,8 +377,9 @@ def check_twist(
     angle at the grip (0 for a world as built). ``allow_regrasp=False`` makes a turn beyond
     A7's range a rejected plan instead of a regrasp plan.
     """
-    profile = profile_from_curve(scenario, twist_t, twist_T)
-    profile = wrist_limited(profile, float(ik.robot.max_speed[6]))
+    learned = profile_from_curve(scenario, twist_t, twist_T)
+    profile = wrist_limited(learned, float(ik.robot.max_speed[6]))
+    scale = float(profile.t[-1] / learned.t[-1]) if learned.t[-1] > 0 else 1.0
     segments, kin = plan_twist(
         scenario, ik, profile, q_pre, object_angle=object_angle, allow_regrasp=allow_regrasp
     )
@@ -384,4 +387,4 @@ def check_twist(
     stop = end_stop_problem(scenario, profile)
     if stop is not None:
         failures.append(stop)
-    return TwistPlan(profile, segments, kin, tuple(failures), object_angle)
+    return TwistPlan(profile, segments, kin, tuple(failures), object_angle, scale)

@@ -57,6 +57,7 @@ class _Measured:
     end_error_pct: float
     end_error_m: float
     release_disturbance: float
+    retimed: dict[str, float]
 
 
 def execute(
@@ -144,7 +145,7 @@ def _run_phases(
         if plan.approach_goal is not None
         else scenario.T_base_pregrasp()[:3, 3]
     )
-    phases.approach(run, plan.approach_t, q_path)
+    approach_scale = phases.approach(run, plan.approach_t, q_path)
     phases.settle(run, q_path[-1])
     y_end, _ = r.tcp_pose()
     end_error_m = float(np.linalg.norm(goal - y_end))
@@ -181,7 +182,16 @@ def _run_phases(
         end_error_pct=end_error_pct,
         end_error_m=end_error_m,
         release_disturbance=abs(theta_end - theta_release),
+        retimed=_retimed(approach_scale, twist),
     )
+
+
+def _retimed(approach_scale: float, twist: TwistPlan) -> dict[str, float]:
+    """Which phases were retimed to the speed limits, and by how much (duration factor)."""
+    out = {"approach": approach_scale}
+    if twist.time_scale != 1.0:
+        out["twist"] = twist.time_scale
+    return out
 
 
 def _figures(
@@ -219,6 +229,7 @@ def _figures(
         joint_lower_deg=tuple(float(x) for x in np.degrees(r.lower)),
         joint_upper_deg=tuple(float(x) for x in np.degrees(r.upper)),
         phase_sim_time_s=dict(run.phase_time),
+        retimed=dict(m.retimed),
     )
 
 
@@ -227,5 +238,5 @@ def _not_executed(scenario: Scenario, run: Runner, twist: TwistPlan) -> Executio
     nan = math.nan
     run.q_min[:] = np.nan
     run.q_max[:] = np.nan
-    m = _Measured(0.0, 0.0, nan, nan, nan, 0.0)
+    m = _Measured(0.0, 0.0, nan, nan, nan, 0.0, {})
     return Execution(_figures(scenario, run, twist, m, executed=False), run.trace(), twist)

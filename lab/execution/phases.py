@@ -99,12 +99,14 @@ def trimmed_approach(path: JointPath, dt: float, sample_every: int) -> tuple[Joi
 
 
 # -- the phases --------------------------------------------------------------------------------
-def approach(run: Runner, t: np.ndarray, q: np.ndarray) -> None:
-    """The checked joint path ``t (n,)`` s, ``q (n,7)`` rad, retimed inside the data sheet."""
+def approach(run: Runner, t: np.ndarray, q: np.ndarray) -> float:
+    """The checked joint path ``t (n,)`` s, ``q (n,7)`` rad, retimed inside the data sheet;
+    returns the time scale of the retiming (executed / planned duration)."""
     run.begin("approach", FREE_SOLVER_ITERATIONS)
     path = retime(t, q, run.r.max_speed, APPROACH_SPEED_FRACTION)
     short, steps = trimmed_approach(path, run.dt, run.sample_every)
     follow(run, short, steps=steps)
+    return path.duration / float(t[-1] - t[0])
 
 
 def settle(run: Runner, q_end: np.ndarray) -> None:

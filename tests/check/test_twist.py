@@ -171,3 +171,9 @@ def test_check_twist_rejects_a_one_grip_cap_and_names_a7(ik: IKSolver) -> None:
     assert any("A7 would need" in f for f in plan.failures)
     ok = check_twist(sc, ik, t, T, q_pregrasp(sc, ik))
     assert ok.executable and ok.regrasps == 1 and ok.failures == ()
+    # 360 deg in 4 s asks the wrist for more than 0.8 x 180 deg/s: the profile is slowed
+    learned = profile_from_curve(sc, t, T)
+    rate = np.max(np.abs(np.diff(learned.angle)) / np.diff(learned.t))
+    assert ok.time_scale == pytest.approx(rate / (WRIST_SPEED_FRACTION * math.pi), rel=1e-9)
+    assert ok.time_scale > 1.0
+    assert ok.profile.t[-1] == pytest.approx(ok.time_scale * learned.t[-1])

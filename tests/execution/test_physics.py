@@ -42,6 +42,10 @@ def test_bolt_turns_advances_and_passes(bolt_runs: tuple[Scenario, Execution, Ex
     assert f.executed_end_error_pct < 0.1
     assert f.regrasps == 0
     assert f.release_disturbance_deg < 0.5
+    # 300 deg in 3 s peaks above 0.8 x 180 deg/s: the twist is retimed and the report says so
+    assert f.retimed["twist"] == pytest.approx(1.875 * 300 / 3 / (0.8 * 180), rel=0.02)
+    assert f.retimed["approach"] > 0.0
+    assert f.peak_joint_speed_deg_s[6] <= 0.8 * 180 * 1.01
 
 
 def test_trace_is_plain_arrays_of_consistent_shapes(
