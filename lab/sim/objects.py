@@ -2,7 +2,7 @@
 
 What the object and its fixture are (template values, shapes, masses) comes from the kind's class
 in ``lab/models/objects.py``; this module fills the URDF template (``urdf/*.urdf.in``) with them
-(inertias clamped up, DESIGN.md section 6), writes the meshes the templates need (hex heads,
+(inertias clamped up, see ``MIN_INERTIA``), writes the meshes the templates need (hex heads,
 obstacle surfaces) as ``.obj`` files into a temporary directory and
 loads everything into one PyBullet client. Every collision shape is also described as a
 :class:`BodyGeometry` (primitive or convex mesh in the base frame) so the FCL checker can rebuild
@@ -29,7 +29,7 @@ from lab.paths import URDF_DIR
 from lab.scenario import Obstacle, Scenario
 
 #: Smallest principal inertia of a moving object link [kg m^2]; lighter heads misbehave with
-#: motors in PyBullet (DESIGN.md section 6), so their inertias are clamped up to this.
+#: motors in PyBullet, so their inertias are clamped up to this.
 MIN_INERTIA = 5e-5
 #: Mass of the massless-in-spirit carriage link between the advance and turn joints [kg].
 CARRIAGE_MASS = 0.01
@@ -115,7 +115,7 @@ def superquadric_mesh(
     exponents: tuple[int, int, int] = (1, 1, 1),
     resolution: tuple[int, int] = OBSTACLE_MESH_RES,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Points on ``sum_i (x_i / a_i)^(2 n_i) = 1`` (DESIGN.md section 4 isopotential C = 0).
+    """Points on ``sum_i (x_i / a_i)^(2 n_i) = 1`` (the isopotential C = 0 of the obstacle field).
 
     Rays from a latitude/longitude grid on the unit sphere are cut with the surface by
     bisection (C is monotone along a ray), so any exponents >= 1 work; the surface is convex,

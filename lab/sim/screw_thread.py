@@ -1,6 +1,6 @@
 """The thread: a revolute "turn" joint coupled to a prismatic "advance" joint by the lead.
 
-PyBullet has no helical joint. What works (DESIGN.md section 6): each step, drive the prismatic
+PyBullet has no helical joint. What works: each step, drive the prismatic
 joint by a stiff, strong position motor to ``lead * theta`` (``lead = ±pitch / 2π``, + for a
 right-hand thread: turning about +z, i.e. ccw seen from +z, moves the part out along +z), and put a
 velocity motor with target 0 on the revolute joint whose force limit is the thread's friction

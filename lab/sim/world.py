@@ -92,7 +92,7 @@ class World:
             self.steps += 1
 
     def set_solver_iterations(self, n: int) -> None:
-        """Contact solver iterations (>= 200 while gripping and twisting, DESIGN.md 6)."""
+        """Contact solver iterations (the executor uses 200 while the pads touch the part)."""
         if not isinstance(n, int) or n < 1:
             raise ValueError(f"solver iterations must be an integer >= 1, got {n!r}")
         pb.setPhysicsEngineParameter(numSolverIterations=n, physicsClientId=self.client)
