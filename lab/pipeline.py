@@ -36,7 +36,7 @@ from lab import report as rep
 from lab.check import check_candidates, select_candidate
 from lab.demo.data import DemoSet
 from lab.demo.demonstrator import DemonstrationError, demonstrate
-from lab.execute import ExecutionPlan, execute
+from lab.execution import ExecutionPlan, execute
 from lab.learn import (
     DMP,
     QuaternionDMP,

@@ -51,7 +51,7 @@ from scipy.spatial.transform import Rotation
 from lab.models.robot import robot_description
 
 if TYPE_CHECKING:
-    from lab.execute import Execution
+    from lab.execution import Execution
     from lab.sim.objects import BodyGeometry
     from lab.stage_results import PreparedSkill, RunResults
 

@@ -31,7 +31,7 @@ from lab.scenario import Scenario
 
 if TYPE_CHECKING:
     from lab.demo.data import DemoSet
-    from lab.execute import Execution
+    from lab.execution import Execution
     from lab.stage_results import Checked, Plan, PreparedSkill, Reachability
 
 SCHEMA = "screwlab.report/1"

@@ -20,6 +20,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from lab import catalog
+from lab.models.objects import object_model
 from lab.scenario_yaml import DocumentError, read_document, shorten
 
 #: Reach check: the wrist point (A6 axis) must lie within this distance of the A2 axis point.
@@ -720,8 +721,7 @@ class Scenario(_Model):
 
     @property
     def grip_height_m(self) -> float:
-        size = getattr(self.object, "size", None)
-        return catalog.grip_height_m(self.object.kind, size, self.expected_advance_m)
+        return object_model(self).grip_height_m(self.expected_advance_m)
 
     def T_base_object(self) -> np.ndarray:
         return self.object.pose.matrix()

@@ -22,7 +22,7 @@ from lab.scenario import Scenario
 
 if TYPE_CHECKING:  # heavy modules (physics, FCL); only their types are named here
     from lab.check import CandidateCheck, Selection
-    from lab.execute import Execution
+    from lab.execution import Execution
     from lab.sim.objects import BodyGeometry
     from lab.verdict import Verdict
 

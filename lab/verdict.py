@@ -16,7 +16,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
-from lab.exec.figures import ExecutionFigures
+from lab.measurements import ExecutionFigures
 from lab.models.robot import robot_description
 from lab.scenario import Scenario
 

@@ -17,8 +17,8 @@ from scipy.spatial.transform import Rotation
 from lab.demo.data import Demonstration, DemoSet
 from lab.demo.files import (
     COLUMNS,
-    MIN_SAMPLES,
     MAX_PERIOD_S,
+    MIN_SAMPLES,
     MIN_TWIST_DEMOS,
     DemoFileError,
     load_demo_file,

@@ -1,6 +1,6 @@
 """The thread: a revolute "turn" joint coupled to a prismatic "advance" joint by the lead.
 
-PyBullet has no helical joint. What works (DESIGN.md section 6): each step, drive the prismatic
+PyBullet has no helical joint. What works: each step, drive the prismatic
 joint by a stiff, strong position motor to ``lead * theta`` (``lead = ±pitch / 2π``, + for a
 right-hand thread: turning about +z, i.e. ccw seen from +z, moves the part out along +z), and put a
 velocity motor with target 0 on the revolute joint whose force limit is the thread's friction
@@ -20,17 +20,19 @@ from dataclasses import dataclass, field
 
 import pybullet as pb
 
+from lab.models.objects import END_STOP_TOLERANCE_DEG
+
 #: Prismatic thread motor: position gain, velocity gain, force limit [N].
 THREAD_POSITION_GAIN = 1.0
 THREAD_VELOCITY_GAIN = 1.0
 THREAD_FORCE_N = 5000.0
 #: End stop: holding torque of the stop [Nm] and the overshoot counted as "exceeded" [rad].
 END_STOP_TORQUE_NM = 30.0
-END_STOP_TOLERANCE_RAD = math.radians(0.5)
+END_STOP_TOLERANCE_RAD = math.radians(END_STOP_TOLERANCE_DEG)
 
 
 @dataclass
-class Thread:
+class ScrewThread:
     """Coupling state of one object's turn/advance joint pair (angles unwrapped over steps)."""
 
     client: int

@@ -1,0 +1,390 @@
+"""Twist feasibility, decided before physics: the angle profile, the grip yaw, the regrasp split.
+
+Why a profile and not the raw curve: the object's axis is fixed by the thread, and a
+position-controlled arm has no compliance, so commanding the learned curve's small off-axis
+wobble (tremor the GMR did not remove) would push the pads against the thread's bearings. The
+skill's content is *how the angle evolves in time*; the executor keeps the TCP on the axis and
+follows that profile, and the off-axis deviation of the curve is reported (``TwistProfile``).
+
+:func:`check_twist` is the one entry point. It slows the profile down uniformly if it asks A7
+for more than ``WRIST_SPEED_FRACTION`` of its data-sheet speed, and checks the turn against the
+object's end stop (``lab.models.objects``). A7 (±175°) limits how far one grip can turn:
+``plan_twist`` picks the grasp yaw among the gripped part's symmetric equivalents (hex: 60°,
+faucet tab: 180°, round cap: any) so the turn fits, and when it cannot, splits the turn into
+segments with a regrasp between them (release, turn back by a multiple of the symmetry,
+re-grip). Every segment is checked by IK along the turn with warm starts and *unwrapped*
+joints: IK answers wrapped by 2π would hide that A7 has to pass its limit. The executor
+(``lab.execution``) executes the :class:`TwistPlan` it is given.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from lab.models.grasp import grip_pose, tcp_yaw_in_object
+from lab.models.objects import END_STOP_TOLERANCE_DEG, object_model
+from lab.scenario import Scenario
+from lab.sim.ik import IKSolver
+
+JOINT_NAMES = tuple(f"A{i}" for i in range(1, 8))
+#: Peak A7 speed of the twist profile and of the wrist moves, as a fraction of its data sheet.
+WRIST_SPEED_FRACTION = 0.8
+
+
+@dataclass(frozen=True)
+class TwistProfile:
+    """The learned twist reduced to what the executor follows.
+
+    ``t (m,)`` s from 0; ``angle (m,)`` rad, rotation of the TCP about the object's +z relative
+    to the first sample (unwrapped); ``off_axis_m`` and ``tilt_rad`` are the curve's largest
+    distance from the object axis and tilt of the tool axis from it (reported, not commanded).
+    """
+
+    t: np.ndarray
+    angle: np.ndarray
+    off_axis_m: float
+    tilt_rad: float
+
+    @property
+    def total(self) -> float:
+        return float(self.angle[-1] - self.angle[0])
+
+    def at(self, time: float) -> float:
+        return float(np.interp(time, self.t, self.angle))
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One gripped part of the turn: profile time ``[t0, t1]`` s, grip yaw ``psi0`` rad."""
+
+    t0: float
+    t1: float
+    angle0: float
+    angle1: float
+    psi0: float
+    turn_back_rad: float  # turned back while open after this segment; 0 for the last
+
+
+@dataclass(frozen=True)
+class SegmentPlan:
+    """Segments of the turn, the regrasp count, and why it is infeasible (empty if fine)."""
+
+    feasible: bool
+    reasons: tuple[str, ...]
+    segments: tuple[Segment, ...]
+    symmetry_rad: float
+
+    @property
+    def regrasps(self) -> int:
+        return max(len(self.segments) - 1, 0)
+
+
+def profile_from_curve(scenario: Scenario, t: np.ndarray, T_curve: np.ndarray) -> TwistProfile:
+    """Angle profile of a TCP curve ``T_curve (m,4,4)`` (base frame) about the object axis."""
+    T_obj = scenario.T_base_object()
+    axis = T_obj[:3, 2]
+    psi = np.unwrap([tcp_yaw_in_object(T_obj, T[:3, :3]) for T in T_curve])
+    d = T_curve[:, :3, 3] - T_obj[:3, 3]
+    radial = d - np.outer(d @ axis, axis)
+    tilt = np.arccos(np.clip(-(T_curve[:, :3, 2] @ axis), -1.0, 1.0))
+    return TwistProfile(
+        t=np.asarray(t, dtype=float) - float(t[0]),
+        angle=psi - psi[0],
+        off_axis_m=float(np.max(np.linalg.norm(radial, axis=1))),
+        tilt_rad=float(np.max(tilt)),
+    )
+
+
+@dataclass(frozen=True)
+class AxisKinematics:
+    """Joint solutions for the TCP on the object axis, tool along −axis, A7 carrying the yaw.
+
+    The TCP lies on A7's axis and the tool axis is A7's, so turning A7 by +α yaws the TCP about
+    the object's +z by exactly −α without moving it (checked in tests). A1..A6 therefore depend
+    only on the height ``h`` of the TCP along the axis; they are solved once on a grid (A7
+    pinned) and interpolated, which keeps the rest of the arm still while the wrist turns (no
+    null-space drift) and makes the A7 check exact. ``h (k,)`` m from the start-of-task grip
+    height, ``q16 (k,6)`` rad; at ``q7_ref`` the TCP yaw is ``psi_ref``.
+    """
+
+    h: np.ndarray
+    q16: np.ndarray
+    q7_ref: float
+    psi_ref: float
+    max_error_m: float
+
+    def q(self, h: float, psi: float) -> np.ndarray:
+        """Arm joints (7,) rad for the TCP at height ``h`` m and yaw ``psi`` rad (unwrapped)."""
+        hs = self.h
+        i = min(max(int(np.searchsorted(hs, h)) - 1, 0), hs.size - 2)
+        w = min(max((h - hs[i]) / (hs[i + 1] - hs[i]), 0.0), 1.0)
+        out = np.empty(7)
+        out[:6] = self.q16[i] + w * (self.q16[i + 1] - self.q16[i])
+        out[6] = self.q7_ref - (psi - self.psi_ref)
+        return out
+
+    def q7(self, psi: float) -> float:
+        return self.q7_ref - (psi - self.psi_ref)
+
+
+def _pinned_ik(
+    ik: IKSolver, T: np.ndarray, seed: np.ndarray, iterations: int = 20
+) -> tuple[np.ndarray, float]:
+    """Newton IK on A1..A6 with A7 pinned at ``seed[6]`` (square 6x6 Jacobian, shadow robot)."""
+    q = np.asarray(seed, dtype=float).copy()
+    R_des = Rotation.from_matrix(T[:3, :3])
+    err = math.inf
+    for _ in range(iterations):
+        pos, orn = ik.fk(q)
+        e_p = T[:3, 3] - pos
+        e_o = (R_des * Rotation.from_quat(orn).inv()).as_rotvec()
+        err = float(np.linalg.norm(e_p))
+        if err < 1e-9 and np.linalg.norm(e_o) < 1e-8:
+            break
+        lin, ang = ik.jacobian(q)
+        J = np.vstack([lin[:, :6], ang[:, :6]])
+        dq = np.linalg.solve(J.T @ J + 1e-10 * np.eye(6), J.T @ np.concatenate([e_p, e_o]))
+        q[:6] += dq
+    pos, _ = ik.fk(q)
+    return q, float(np.linalg.norm(T[:3, 3] - pos))
+
+
+def axis_kinematics(
+    scenario: Scenario,
+    ik: IKSolver,
+    q_pre: np.ndarray,
+    h_low: float,
+    h_high: float,
+    step_m: float = 0.002,
+) -> AxisKinematics:
+    """Solve A1..A6 along the object axis from the pre-grasp solution ``q_pre`` (7,) rad down.
+
+    ``q_pre`` is the approach's last joint vector: the grid starts from it so the descent has
+    no jump. Heights ``[h_low, h_high]`` m relative to the grip height at the start of the task.
+    """
+    T_pre = scenario.T_base_pregrasp()
+    psi_ref = tcp_yaw_in_object(scenario.T_base_object(), T_pre[:3, :3])
+    h_pre = scenario.task.pregrasp_height_m
+    hs = np.arange(h_high, h_low - step_m, -step_m)
+    hs = np.unique(np.concatenate([hs, [h_pre, h_low, h_high]]))[::-1]
+    # Start exactly at the approach's end, then walk down (warm starts) and up.
+    q0, e0 = _pinned_ik(ik, grip_pose(scenario, psi_ref, h_pre), q_pre)
+    sols = {h_pre: q0}
+    worst = e0
+    for direction in (hs[hs < h_pre], hs[hs > h_pre][::-1]):
+        q = q0
+        for h in direction:
+            q, e = _pinned_ik(ik, grip_pose(scenario, psi_ref, float(h)), q)
+            sols[float(h)] = q
+            worst = max(worst, e)
+    h_sorted = np.array(sorted(sols))
+    q16 = np.array([sols[h][:6] for h in h_sorted])
+    return AxisKinematics(h_sorted, q16, float(q_pre[6]), psi_ref, worst)
+
+
+def _axis_reasons(kin: AxisKinematics, lo: np.ndarray, hi: np.ndarray, tol_m: float) -> list[str]:
+    """Why A1..A6 along the axis leave their usable range ``[lo, hi]`` rad, or IK misses."""
+    reasons: list[str] = []
+    for j in range(6):
+        a, b = float(kin.q16[:, j].min()), float(kin.q16[:, j].max())
+        if a < lo[j] or b > hi[j]:
+            reasons.append(
+                f"grasp/twist: {JOINT_NAMES[j]} spans [{math.degrees(a):.1f}, "
+                f"{math.degrees(b):.1f}] deg along the axis, outside its usable "
+                f"[{math.degrees(lo[j]):.1f}, {math.degrees(hi[j]):.1f}] deg"
+            )
+    if kin.max_error_m > tol_m:
+        reasons.append(f"grasp/twist: IK misses the axis by {kin.max_error_m * 1000:.2f} mm")
+    return reasons
+
+
+def _grip_yaw(
+    kin: AxisKinematics, base_psi: float, sym: float, seg_turn: float, lo7: float, hi7: float
+) -> float:
+    """The symmetric equivalent of ``base_psi`` that centres the first stroke in A7's range.
+
+    A7 travels by ``-seg_turn``; a round part (``sym == 0``) can be gripped at any yaw.
+    """
+    q7_base = kin.q7(base_psi)
+    if sym > 0:
+        k_span = math.ceil(2 * math.pi / sym)
+        shifts = [k * sym for k in range(-k_span, k_span + 1)]
+    else:
+        ideal_start = 0.5 * (lo7 + hi7) + 0.5 * seg_turn  # centre the travel -seg_turn
+        shifts = [q7_base - ideal_start]
+
+    def fit(shift: float) -> float:
+        start = q7_base - shift
+        a, b = sorted((start, start - seg_turn))
+        return min(a - lo7, hi7 - b)
+
+    shift = max(shifts, key=lambda s: (round(fit(s), 9), -abs(s)))
+    return base_psi + shift
+
+
+def _split_times(profile: TwistProfile, bounds: list[float]) -> list[float]:
+    """Profile times where the turn first reaches each inner bound (plus both ends).
+
+    Interpolated between the samples around the crossing, so ``profile.at(time)`` is the bound
+    itself: a stroke then turns exactly its segment, and the wrist yaw the next move starts
+    from is the one the stroke ended at (a split at the next sample would leave the wrist up
+    to one sample's rotation beyond the plan, which the turn-back would command as a jump).
+    """
+    t, a = profile.t, np.abs(profile.angle)
+    times = [float(t[0])]
+    for b in bounds[1:-1]:
+        i = int(np.argmax(a >= abs(b) - 1e-12))
+        w = (abs(b) - a[i - 1]) / (a[i] - a[i - 1]) if i > 0 and a[i] > a[i - 1] else 1.0
+        times.append(float(t[i - 1] + min(max(w, 0.0), 1.0) * (t[i] - t[i - 1])))
+    times.append(float(t[-1]))
+    return times
+
+
+def _a7_reason(label: str, q7: float, lim: float, upper: float, margin: float, n: int) -> str:
+    hint = "" if n > 1 else "; the turn needs a regrasp"
+    return (
+        f"{label}: A7 would need {math.degrees(q7):.1f} deg, beyond its "
+        f"{math.degrees(lim):.1f} deg usable limit (±"
+        f"{math.degrees(upper):.0f} deg - "
+        f"{math.degrees(margin):.0f} deg margin){hint}"
+    )
+
+
+def plan_twist(
+    scenario: Scenario,
+    ik: IKSolver,
+    profile: TwistProfile,
+    q_pre: np.ndarray,
+    object_angle: float = 0.0,
+    allow_regrasp: bool = True,
+) -> tuple[SegmentPlan, AxisKinematics]:
+    """Grasp yaw, segments and regrasps so every joint stays inside its usable range.
+
+    ``q_pre`` (7,) rad is the approach's last joint vector (at the pre-grasp); ``object_angle``
+    rad the object's angle when it will be gripped. With ``allow_regrasp=False`` a turn beyond
+    A7's range is rejected, the reason naming the joint and the angle it would need; A1..A6
+    are checked along the axis (descent + advance).
+    """
+    margin = math.radians(scenario.checks.joint_margin_deg)
+    lo, hi = ik.robot.lower + margin, ik.robot.upper - margin
+    model = object_model(scenario)
+    sym, total = model.symmetry_rad, profile.total
+    adv_total = model.lead_m_per_rad(scenario.thread) * total
+    h_high = scenario.task.pregrasp_height_m + 0.002
+    kin = axis_kinematics(scenario, ik, q_pre, h_low=min(0.0, adv_total) - 0.002, h_high=h_high)
+    reasons = _axis_reasons(kin, lo, hi, scenario.checks.ik_tolerance_m)
+    lo7, hi7 = float(lo[6]), float(hi[6])
+    capacity = hi7 - lo7
+    n = 1
+    if allow_regrasp and abs(total) > capacity:
+        n = math.ceil(abs(total) / capacity - 1e-9)
+    seg_turn = total / n
+    base_psi = math.radians(scenario.task.grasp_yaw_deg) + object_angle
+    psi = _grip_yaw(kin, base_psi, sym, seg_turn, lo7, hi7)
+    bounds = [i * seg_turn for i in range(n + 1)]
+    times = _split_times(profile, bounds)
+    segments: list[Segment] = []
+    for i in range(n):
+        turn = bounds[i + 1] - bounds[i]
+        label = f"twist segment {i + 1}/{n}" if n > 1 else "one-shot twist"
+        for q7 in (kin.q7(psi), kin.q7(psi + turn)):
+            if q7 < lo7 or q7 > hi7:
+                lim = hi7 if q7 > hi7 else lo7
+                reasons.append(_a7_reason(label, q7, lim, ik.robot.upper[6], margin, n))
+        back = 0.0
+        if i < n - 1:
+            back = turn if sym == 0 else sym * round(turn / sym)
+        segments.append(Segment(times[i], times[i + 1], bounds[i], bounds[i + 1], psi, back))
+        psi = psi + turn - back
+    return SegmentPlan(not reasons, tuple(reasons), tuple(segments), sym), kin
+
+
+@dataclass(frozen=True)
+class TwistPlan:
+    """What the executor runs for the twist, and every reason the check found against it.
+
+    ``profile`` (retimed to the wrist's speed), ``segments`` (one per grip) and the axis
+    ``kinematics`` are what it follows; ``failures`` are the check's findings in report order
+    (A1..A7 ranges, IK, end stop). ``executable`` is False when a joint range or the IK along
+    the axis fails: then nothing is executed. An end-stop finding fails the verdict but
+    is executed (the physics shows what the stop does). ``object_angle`` rad is the object's
+    angle the plan assumed at the grip.
+    """
+
+    profile: TwistProfile
+    segments: SegmentPlan
+    kinematics: AxisKinematics
+    failures: tuple[str, ...]
+    object_angle: float = 0.0
+    #: Executed / learned duration of the profile (> 1 when the wrist's speed limit slowed it).
+    time_scale: float = 1.0
+
+    @property
+    def executable(self) -> bool:
+        return self.segments.feasible
+
+    @property
+    def regrasps(self) -> int:
+        return self.segments.regrasps
+
+
+def wrist_limited(profile: TwistProfile, max_a7_speed: float) -> TwistProfile:
+    """``profile`` slowed down uniformly so A7 stays within ``WRIST_SPEED_FRACTION`` of
+    ``max_a7_speed`` rad/s (unchanged when it already does)."""
+    rate = np.max(np.abs(np.diff(profile.angle)) / np.diff(profile.t))
+    limit = WRIST_SPEED_FRACTION * max_a7_speed
+    if rate <= limit:
+        return profile
+    return TwistProfile(
+        profile.t * rate / limit, profile.angle, profile.off_axis_m, profile.tilt_rad
+    )
+
+
+def end_stop_problem(scenario: Scenario, profile: TwistProfile) -> str | None:
+    """Why the commanded turn passes the object's end stop, or None (no stop, or at/within it).
+
+    A learned turn to the stop ends a rounding error either side of it: within
+    ``END_STOP_TOLERANCE_DEG`` it is at the stop (the pads give that little, as slip).
+    """
+    stop = object_model(scenario).end_stop_deg
+    commanded = abs(math.degrees(profile.total))
+    if stop is None or commanded <= stop + END_STOP_TOLERANCE_DEG:
+        return None
+    return (
+        f"the twist commands {commanded:.1f} deg, past the faucet's {stop:.1f} deg end stop "
+        f"(by more than {END_STOP_TOLERANCE_DEG:g} deg)"
+    )
+
+
+def check_twist(
+    scenario: Scenario,
+    ik: IKSolver,
+    twist_t: np.ndarray,
+    twist_T: np.ndarray,
+    q_pre: np.ndarray,
+    *,
+    object_angle: float = 0.0,
+    allow_regrasp: bool = True,
+) -> TwistPlan:
+    """Check a learned twist curve for this scenario before anything is executed.
+
+    ``twist_t (m,)`` s and ``twist_T (m,4,4)`` the transferred twist (TCP poses, base frame);
+    ``q_pre (7,)`` rad the approach's last joint vector; ``object_angle`` rad the object's
+    angle at the grip (0 for a world as built). ``allow_regrasp=False`` makes a turn beyond
+    A7's range a rejected plan instead of a regrasp plan.
+    """
+    learned = profile_from_curve(scenario, twist_t, twist_T)
+    profile = wrist_limited(learned, float(ik.robot.max_speed[6]))
+    scale = float(profile.t[-1] / learned.t[-1]) if learned.t[-1] > 0 else 1.0
+    segments, kin = plan_twist(
+        scenario, ik, profile, q_pre, object_angle=object_angle, allow_regrasp=allow_regrasp
+    )
+    failures = list(segments.reasons)
+    stop = end_stop_problem(scenario, profile)
+    if stop is not None:
+        failures.append(stop)
+    return TwistPlan(profile, segments, kin, tuple(failures), object_angle, scale)
