@@ -1,11 +1,12 @@
-"""The JSON report of one run (DESIGN.md section 8, schema ``screwlab.report/1``).
+"""The JSON report of one run (docs/architecture.md §Report contract, schema ``screwlab.report/1``).
 
 Why a fixed skeleton: CI, dashboards and the regression tests read these keys, so every key of the
 contract is always present. A stage that did not run leaves its figures ``null`` and says so under
 ``stages`` instead of inventing a number. Provenance (resolved scenario, package version, URDF
-hashes, python/pybullet versions) travels with every report (STYLE.md item 13). The report holds
-no clock time and no absolute paths, so the same scenario and seed give the same report, timings
-aside. Files are written atomically: a temporary file in the same directory, then ``os.replace``.
+hashes, python/pybullet versions) travels with every report (docs/architecture.md §Provenance).
+The report holds no clock time and no absolute paths, so the same scenario and seed give the same
+report, timings aside. Files are written atomically: a temporary file in the same directory, then
+``os.replace``.
 """
 
 from __future__ import annotations
@@ -37,10 +38,9 @@ if TYPE_CHECKING:
 SCHEMA = "screwlab.report/1"
 #: Stage names in pipeline order (``stages`` in the report says which ran and why not).
 STAGES = ("demonstrate", "learn", "world", "check", "execute", "verdict", "record")
-#: ``timings_s`` keys (DESIGN.md section 8); the world build counts under ``execute``, the
-#: start/pre-grasp IK reachability under ``check``.
+#: ``timings_s`` keys (docs/architecture.md §Report contract); the world build counts under
+#: ``execute``, the start/pre-grasp IK reachability under ``check``.
 TIMING_KEYS = ("total", "demonstrate", "learn", "check", "execute", "record")
-METHODS = ("none", "point_static", "point_dynamic", "steering", "volume_static", "volume_dynamic")
 
 CANDIDATE_KEYS = (
     "method",

@@ -17,6 +17,7 @@ from lab import pipeline as pl
 from lab import record as rec
 from lab import report as rep
 from lab.demo.demonstrator import DemonstrationError
+from lab.learn.potentials import METHODS
 from lab.paths import SCENARIO_DIR
 from lab.scenario import Scenario, load_scenario
 from lab.sim.client import PhysicsError
@@ -158,7 +159,7 @@ def test_every_stage_failure_ends_in_a_report(
         rows = rec.entity_rows(out.rrd_path)
         assert rows["/robot/joints/iiwa_joint_1"]["temporal"] == 1  # standing at the start
         assert any(k.startswith("/world/bodies/") for k in rows)
-        assert all(rows[f"/world/candidates/{m}"]["static"] == 1 for m in rep.METHODS)
+        assert all(rows[f"/world/candidates/{m}"]["static"] == 1 for m in METHODS)
         assert "/world/tcp/point" not in rows
     # the world does not need the skill, so it is built whatever happened before
     later = [s for s in rep.STAGES[rep.STAGES.index(stage) + 1 : -1] if s != "world"]

@@ -1,5 +1,5 @@
-"""The JSON report: the DESIGN.md section 8 keys are always there, JSON is plain, writes are
-atomic, provenance is real."""
+"""The JSON report: the keys of docs/architecture.md §Report contract are always there, JSON is
+plain, writes are atomic, provenance is real."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ from lab.scenario import load_scenario, parse_scenario
 
 SCENARIO = SCENARIO_DIR / "bolt_m30_nylon.yaml"
 
-#: Every key of the report contract (DESIGN.md section 8), as dotted paths.
+#: Every key of the report contract (docs/architecture.md §Report contract), as dotted paths.
 CONTRACT = [
     "schema",
     "scenario",

@@ -1,7 +1,7 @@
 """The learner: DMP + potential fields for the approach, spikes -> DTW -> GMM(BIC) -> GMR for
 the twist. numpy and scipy (dtaidistance for the DTW paths); no simulator, no viewer.
 
-Notation (DESIGN.md section 4; paper Li et al. 2024, Eqs. 4-12):
+Notation (docs/method.md; paper Li et al. 2024, Eqs. 4-12):
 
 - ``t`` time (s), ``x`` DMP phase (``tau x' = -alpha_x x``), ``tau`` temporal scaling (s);
 - ``y`` position (m, base frame), ``z = tau dy/dt`` the DMP velocity state, ``v = z`` in the

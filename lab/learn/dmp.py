@@ -1,6 +1,6 @@
 """Discrete dynamic movement primitive (paper Eq. 5, Pastor 2009 form; Ijspeert form option).
 
-Notation (DESIGN.md section 4)::
+Notation (docs/method.md)::
 
     tau x' = -alpha_x x,                  x(0) = 1
     tau z' = K (g - y) - D z - K (g - y0) x + K f(x) + phi(y, z)     (pastor, paper Eq. 5)

@@ -3,7 +3,7 @@
 Why a shadow: PyBullet's IK reads the robot's current joint state, and resetting the simulated
 robot mid-episode to seed IK would teleport it. One IK call misses by up to ~17 mm, so each solve
 refines (reset the shadow to the answer, call again), wraps answers by 2π into the limits, tries
-several seeds, and reports the residual; DESIGN.md section 6 lists the traps.
+several seeds, and reports the residual; docs/traps.md §IK lists the traps.
 """
 
 from __future__ import annotations

@@ -15,6 +15,7 @@ from rerun.chunk import RrdReader
 
 from lab import record as rec
 from lab import report as rep
+from lab.learn.potentials import METHODS
 from lab.paths import SCENARIO_DIR
 from lab.scenario import load_scenario
 
@@ -76,7 +77,7 @@ def test_key_figures_meet_the_expect_block(case) -> None:
 
 def test_candidates_are_the_six_methods(case) -> None:
     _, r = case
-    assert [c["method"] for c in r["approach"]["candidates"]] == list(rep.METHODS)
+    assert [c["method"] for c in r["approach"]["candidates"]] == list(METHODS)
 
 
 def test_recording_holds_what_the_report_says(case, scenario_runs) -> None:
@@ -96,7 +97,7 @@ def test_recording_holds_what_the_report_says(case, scenario_runs) -> None:
     if r["stages"]["world"]["ran"]:
         assert any(k.startswith("/world/bodies/") for k in rows)
     if r["stages"]["learn"]["ran"]:
-        for m in rep.METHODS:
+        for m in METHODS:
             assert rows[f"/world/candidates/{m}"]["static"] == 1
         for c in RrdReader(path).stream():
             if c.entity_path == "/world/demos/twist/raw":

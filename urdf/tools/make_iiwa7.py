@@ -1,6 +1,6 @@
 """Generate ``urdf/iiwa7_gripper.urdf``: KUKA LBR iiwa 7 R800 with a 2F-85-like gripper.
 
-Why a generator: the data sheet (DESIGN.md section 5) is the single source; the URDF is derived
+Why a generator: the data sheet (docs/data-sheets.md) is the single source; the URDF is derived
 from it so a change of one offset or limit cannot leave a half-edited file. Run
 ``python urdf/tools/make_iiwa7.py`` after editing the tables below; the output is committed.
 Collision geometry is primitives only (capsules, boxes, cylinders), which the FCL checker turns
