@@ -256,17 +256,49 @@ def superquadrics(scenario: Scenario, grow_m: float = 0.0) -> list[Any]:
     ]
 
 
-def _learn(st: _State) -> None:
-    if st.demos is None:
-        raise StageMissing("no demonstrations (the demonstrate stage did not run)")
-    sc = st.scenario
+@dataclass(frozen=True)
+class SkillFit:
+    """The world-independent part of learning: fitted on the demonstrations alone.
+
+    Obstacles, frictions and the grip force do not enter here, so one fit serves every run of
+    the same scenario and seed that differs only in those (campaigns share it).
+    """
+
+    dmp: Any
+    qdmp: Any
+    twist: Any
+    approach_outliers: int
+
+
+def _fit_skill(sc: Scenario, demos: Any, rng: np.random.Generator) -> SkillFit:
+    """DMP + quaternion DMP on the approach; spikes -> DTW -> GMM(BIC) -> GMR on the twist."""
     cfg = sc.learner
-    # Approach: DMP on positions, quaternion DMP on orientation, generalised to the real goal.
-    t, Y, Q, outliers = _approach_demo(st.demos.approach)
+    t, Y, Q, outliers = _approach_demo(demos.approach)
     dmp = DMP(n_basis=cfg.dmp.n_basis, K=cfg.dmp.K, alpha_x=cfg.dmp.alpha_x, form=cfg.dmp.form)
     dmp.fit(t, Y)
     qdmp = QuaternionDMP(n_basis=cfg.dmp.n_basis, K=cfg.dmp.K, alpha_x=cfg.dmp.alpha_x)
     qdmp.fit(t, Q)
+    demos6 = [d.pose6() for d in demos.twist]
+    skill = learn_twist(
+        demos6,
+        dt=sc.demonstrator.sample_period_s,
+        length=cfg.twist.length,
+        k_max=cfg.twist.k_max,
+        rng=rng,
+        dtw_window=cfg.twist.dtw_window,
+    )
+    return SkillFit(dmp=dmp, qdmp=qdmp, twist=skill, approach_outliers=outliers)
+
+
+def _learn(st: _State, fit: SkillFit | None = None) -> None:
+    if st.demos is None:
+        raise StageMissing("no demonstrations (the demonstrate stage did not run)")
+    sc = st.scenario
+    cfg = sc.learner
+    if fit is None:
+        fit = _fit_skill(sc, st.demos, st.rngs["learn"])
+    dmp, qdmp, skill, outliers = fit.dmp, fit.qdmp, fit.twist, fit.approach_outliers
+    # Approach: the fitted DMPs generalised to the real goal, around this world's obstacles.
     T_start, T_pre = sc.T_base_start(), sc.T_base_pregrasp()
     grow = cfg.obstacle_inflation_m
     obstacles = superquadrics(sc, grow_m=grow)
@@ -296,16 +328,7 @@ def _learn(st: _State) -> None:
         dt=cfg.dmp.dt,
         t_end=t_end,
     )
-    # Twist: spikes -> DTW -> GMM(BIC) -> GMR, then the rigid transfer to the real grasp.
-    demos6 = [d.pose6() for d in st.demos.twist]
-    skill = learn_twist(
-        demos6,
-        dt=sc.demonstrator.sample_period_s,
-        length=cfg.twist.length,
-        k_max=cfg.twist.k_max,
-        rng=st.rngs["learn"],
-        dtw_window=cfg.twist.dtw_window,
-    )
+    # Twist: the GMR mean transferred rigidly to the real grasp.
     T_taught = poses_to_matrices(
         skill.mean[:, :3], Rotation.from_euler("xyz", skill.mean[:, 3:6]).as_quat()
     )
@@ -690,6 +713,42 @@ def _recording_data(st: _State) -> Any:
     )
 
 
+# -- skill shared across runs (campaigns) --------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class PreparedSkill:
+    """Demonstrations and the fit learned on them, for one scenario and seed.
+
+    ``run_scenario(..., prepared=p)`` gives the same report (timings aside) as a fresh run of
+    any scenario that differs from ``p.scenario`` only in the world (obstacles, frictions,
+    grip force); deciding that is the caller's job (see ``lab.campaign.skills``).
+    """
+
+    scenario: Scenario
+    demos: Any
+    demos_source: str | None
+    fit: SkillFit
+    timings_s: dict[str, float]
+
+
+def prepare_skill(
+    scenario: Scenario, *, demos: Any = None, demos_source: str | None = None
+) -> PreparedSkill:
+    """Demonstrate (or take ``demos``) and fit, drawing from the run's own child generators."""
+    rngs = dict(
+        zip(RNG_ORDER, np.random.default_rng(scenario.seed).spawn(len(RNG_ORDER)), strict=True)
+    )
+    t0 = time.perf_counter()
+    if demos is None:
+        demos = demonstrate(scenario, rngs["demonstrate"])
+        demos_source = "scripted demonstrator"
+    t1 = time.perf_counter()
+    fit = _fit_skill(scenario, demos, rngs["learn"])
+    timings = {"demonstrate": t1 - t0, "learn": time.perf_counter() - t1}
+    return PreparedSkill(scenario, demos, demos_source, fit, timings)
+
+
 def run_scenario(
     scenario: Scenario,
     *,
@@ -700,12 +759,16 @@ def run_scenario(
     demos_source: str | None = None,
     gui: bool = False,
     on_stage: StageCallback | None = None,
+    prepared: PreparedSkill | None = None,
 ) -> RunOutcome:
     """Run one scenario end to end; write ``out_dir/<name>.json`` (+ ``.rrd`` when ``record``).
 
     ``demos`` (a ``DemoSet``, e.g. from ``load_demos``) replaces the scripted demonstrator.
     ``out_dir=None`` writes nothing (benchmarks); the report is returned either way.
+    ``prepared`` (from :func:`prepare_skill`) replaces demonstrate + the fit of learn.
     """
+    if prepared is not None:
+        demos, demos_source = prepared.demos, prepared.demos_source
     t_total = time.perf_counter()
     rng = np.random.default_rng(scenario.seed)
     children = rng.spawn(len(RNG_ORDER))
@@ -724,7 +787,7 @@ def run_scenario(
         with stages.run("demonstrate"):
             _demonstrate(st, demos, demos_source)
         with stages.run("learn"):
-            _learn(st)
+            _learn(st, prepared.fit if prepared is not None else None)
         with stages.run("world", timing="execute"):
             world = _build_world(st, client)
         with stages.run("check"):
