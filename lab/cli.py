@@ -61,7 +61,31 @@ def _parser() -> argparse.ArgumentParser:
     replay = sub.add_parser("replay", help="open a recording in the Rerun viewer")
     replay.add_argument("file", type=Path, metavar="FILE.rrd")
     replay.add_argument("--web", action="store_true", help="serve the web viewer instead")
+    _add_campaign_parser(sub)
     return p
+
+
+def _add_campaign_parser(sub: Any) -> None:
+    """``lab campaign``: seeds x perturbations on Ray (``lab.campaign.command`` owns it)."""
+    c = sub.add_parser("campaign", help="run a robustness campaign (seeds x perturbations) on Ray")
+    c.add_argument("file", type=Path, metavar="CAMPAIGN.yaml")
+    c.add_argument("--address", default=None, metavar="ADDR", help="an existing Ray cluster")
+    c.add_argument("--out", type=Path, default=None, metavar="DIR")
+    c.add_argument("--resume", action="store_true", help="skip runs whose report is complete")
+    c.add_argument("--workers", type=int, default=None, metavar="N", help="local Ray CPUs")
+
+
+def _cmd_campaign(args: argparse.Namespace) -> int:
+    from lab.campaign.command import campaign_command
+    from lab.campaign.errors import CampaignError
+
+    try:
+        return campaign_command(
+            args.file, out=args.out, address=args.address, resume=args.resume, workers=args.workers
+        )
+    except CampaignError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
 
 
 # -- run ----------------------------------------------------------------------------------------
@@ -313,6 +337,8 @@ def main(argv: list[str] | None = None) -> int:
             return _cmd_run(args)
         if args.command == "demos":
             return _cmd_demos(args)
+        if args.command == "campaign":
+            return _cmd_campaign(args)
         return _cmd_replay(args)
     except (ScenarioError, InputError, *_demo_errors()) as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -1,0 +1,233 @@
+"""Run a campaign's runs as Ray tasks: shared skills, one writer, resume, clean interrupts.
+
+Why it is written this way:
+
+- Every run is one Ray task (``num_cpus=1``): a Ray worker process runs one task at a time and
+  each run connects and closes its own PyBullet DIRECT client, so there is one PyBullet
+  process per worker. BLAS/OpenMP threads are pinned to 1 in every worker (environment of the
+  runtime and threadpoolctl), so N workers use N cores, not N x cores.
+- Runs whose scenarios differ only in the world share one prepared skill: a ``prepare`` task
+  per (scenario, seed) puts demonstrations + fit into Ray's object store and the runs take it
+  as an argument (Ray resolves it before they start). A skill used by one run only is not
+  prepared apart (nothing to share).
+- Workers return the report (and the recording's bytes for a failed run or on request); the
+  driver alone writes files, atomically, so a cluster needs no shared file system and an
+  interrupt (Ctrl-C, a lost worker) never leaves a half-written file. Ray re-executes a task
+  whose worker died (``max_retries``); the runs are deterministic, so a retry is the same run.
+- Without ``address`` Ray starts locally (``num_cpus`` = workers or the machine's) and stops at
+  the end; with one, the cluster's nodes need screwlab installed (the same version).
+- Runs are submitted in a window of twice the cluster's CPUs, so the wall budget can stop
+  submitting and an interrupt has little to cancel.
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from lab.campaign.plan import RunSpec
+from lab.campaign.skills import skill_key
+from lab.campaign.store import RunStore
+from lab.scenario import Scenario
+
+THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+RECORD_NOT_KEPT = "campaign: recordings are kept for failed runs only (record: failures)"
+
+
+@dataclass
+class RunResult:
+    """What the driver knows about one run once it has finished (or could not)."""
+
+    run: RunSpec
+    report: dict[str, Any] | None
+    skill: str  # "shared" (prepared once for several runs) | "own"
+    skill_key: str
+    error: str | None = None
+    resumed: bool = False
+
+    @property
+    def passed(self) -> bool:
+        return bool(self.report is not None and self.report.get("passed"))
+
+
+@dataclass
+class CampaignRun:
+    """All results in plan order (``None``: not run, because of the budget or an interrupt)."""
+
+    results: list[RunResult | None]
+    wall_s: float
+    workers: int
+    skills_prepared: int
+    interrupted: bool = False
+    budget_stopped: bool = False
+    extras: dict[str, Any] = field(default_factory=dict)
+
+
+def pin_threads() -> None:
+    """One BLAS/OpenMP thread in this process (a worker per core, no oversubscription)."""
+    for k, v in THREAD_ENV.items():
+        os.environ.setdefault(k, v)
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(1)
+
+
+def prepare(scenario: Scenario) -> Any:
+    """Demonstrate + fit once (a Ray task body; also used in-process by the benchmark)."""
+    pin_threads()
+    from lab.pipeline import prepare_skill
+
+    return prepare_skill(scenario)
+
+
+def execute_run(
+    run: RunSpec, scenario: Scenario, prepared: Any, record: str
+) -> tuple[dict[str, Any], bytes | None]:
+    """One run in this process: the report as ``lab run`` writes it, and the recording's bytes
+    when it is kept (``record``: failures | all | none)."""
+    pin_threads()
+    from lab.pipeline import run_scenario
+
+    if prepared is not None:
+        prepared = copy.deepcopy(prepared)  # the object store's arrays are read-only views
+    with tempfile.TemporaryDirectory(prefix="screwlab-run-") as tmp:
+        outcome = run_scenario(
+            scenario,
+            scenario_file=run.scenario_file,
+            out_dir=tmp,
+            record=record != "none",
+            prepared=prepared,
+        )
+        report = outcome.report
+        keep = outcome.rrd_path is not None and (record == "all" or not outcome.passed)
+        rrd = outcome.rrd_path.read_bytes() if keep and outcome.rrd_path else None
+    if rrd is not None:
+        report["recording"] = f"{run.run_id}.rrd"
+    elif outcome.rrd_path is not None:
+        report["recording"] = None
+        report["stages"]["record"] = {"ran": False, "reason": RECORD_NOT_KEPT}
+    return report, rrd
+
+
+def _init_ray(address: str | None, workers: int | None) -> bool:
+    """Connect (or start) Ray; True when this call started it (and so must stop it)."""
+    import ray
+
+    if ray.is_initialized():
+        return False
+    env = {"env_vars": dict(THREAD_ENV)}
+    if address:
+        ray.init(address=address, runtime_env=env, logging_level="WARNING", log_to_driver=True)
+    else:
+        ray.init(
+            num_cpus=workers or os.cpu_count() or 1,
+            runtime_env=env,
+            include_dashboard=False,
+            logging_level="WARNING",
+            log_to_driver=False,  # a crashed run's traceback comes back with its exception
+        )
+    return True
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    tail = [ln for ln in text if ln.strip()][-1:] if text else []
+    return f"{type(exc).__name__}: {tail[0] if tail else ''}".strip()
+
+
+def run_campaign(
+    runs: list[RunSpec],
+    scenarios: list[Scenario],
+    store: RunStore,
+    *,
+    record: str = "failures",
+    address: str | None = None,
+    workers: int | None = None,
+    resume: bool = False,
+    reuse: bool = True,
+    max_wall_s: float | None = None,
+    on_result: Callable[[RunResult, int, int], None] | None = None,
+) -> CampaignRun:
+    """Run every run (``scenarios[i]`` is ``runs[i]``'s validated, perturbed scenario)."""
+    import ray
+
+    t0 = time.perf_counter()
+    n = len(runs)
+    results: list[RunResult | None] = [None] * n
+    keys = [skill_key(sc) for sc in scenarios]
+    todo: list[int] = []
+    for i, run in enumerate(runs):
+        done = store.load_complete(run) if resume else None
+        if done is not None:
+            results[i] = RunResult(run, done, "own", keys[i], resumed=True)
+            if on_result:
+                on_result(results[i], i, n)
+        else:
+            todo.append(i)
+    group_size: dict[str, int] = {}
+    for i in todo:
+        group_size[keys[i]] = group_size.get(keys[i], 0) + 1
+    shared = {k for k, c in group_size.items() if reuse and c >= 2}
+
+    started = _init_ray(address, workers) if todo else False
+    out = CampaignRun(results, 0.0, 0, 0)
+    try:
+        if not todo:
+            return out
+        cpus = int(ray.cluster_resources().get("CPU", 1))
+        out.workers = cpus
+        prep_task = ray.remote(num_cpus=1, max_retries=3)(prepare)
+        run_task = ray.remote(num_cpus=1, max_retries=3, num_returns=1)(execute_run)
+        skill_refs: dict[str, Any] = {}
+        left: dict[str, int] = dict(group_size)
+        pending: dict[Any, int] = {}
+        queue = list(todo)
+        window = 2 * cpus
+        try:
+            while queue or pending:
+                budget_ok = max_wall_s is None or time.perf_counter() - t0 < max_wall_s
+                if not budget_ok and queue:
+                    out.budget_stopped = True
+                    queue.clear()
+                while queue and len(pending) < window:
+                    i = queue.pop(0)
+                    k = keys[i]
+                    ref = None
+                    if k in shared:
+                        if k not in skill_refs:
+                            skill_refs[k] = prep_task.remote(scenarios[i])
+                            out.skills_prepared += 1
+                        ref = skill_refs[k]
+                        left[k] -= 1
+                        if left[k] == 0:
+                            skill_refs.pop(k)  # the tasks hold the reference from here on
+                    pending[run_task.remote(runs[i], scenarios[i], ref, record)] = i
+                if not pending:
+                    break
+                ready, _ = ray.wait(list(pending), num_returns=1, timeout=1.0)
+                for r in ready:
+                    i = pending.pop(r)
+                    skill = "shared" if keys[i] in shared else "own"
+                    try:
+                        report, rrd = ray.get(r)
+                    except Exception as exc:  # a crashed run is named, never counted a pass
+                        results[i] = RunResult(runs[i], None, skill, keys[i], _first_line(exc))
+                    else:
+                        store.write(runs[i], report, rrd)
+                        results[i] = RunResult(runs[i], report, skill, keys[i])
+                    if on_result:
+                        on_result(results[i], i, n)
+        except KeyboardInterrupt:
+            out.interrupted = True
+            for r in pending:
+                ray.cancel(r, force=True)
+    finally:
+        out.wall_s = time.perf_counter() - t0
+        if started:
+            ray.shutdown()
+    return out
