@@ -36,7 +36,7 @@ from lab.campaign.store import RunStore
 from lab.scenario import Scenario
 
 THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-RECORD_NOT_KEPT = "campaign: recordings are kept for failed runs only (record: failures)"
+RECORD_NOT_KEPT = "campaign: passed run, recorded for failures only (record: failures)"
 
 
 @dataclass
@@ -85,41 +85,60 @@ def prepare(scenario: Scenario) -> Any:
     return prepare_skill(scenario)
 
 
-def execute_run(
-    run: RunSpec, scenario: Scenario, prepared: Any, record: str
-) -> tuple[dict[str, Any], bytes | None]:
-    """One run in this process: the report as ``lab run`` writes it, and the recording's bytes
-    when it is kept (``record``: failures | all | none)."""
-    pin_threads()
+def _run(run: RunSpec, scenario: Scenario, prepared: Any, record: bool) -> tuple[Any, bytes | None]:
     from lab.pipeline import run_scenario
 
-    if prepared is not None:
-        prepared = copy.deepcopy(prepared)  # the object store's arrays are read-only views
     with tempfile.TemporaryDirectory(prefix="screwlab-run-") as tmp:
         outcome = run_scenario(
             scenario,
             scenario_file=run.scenario_file,
-            out_dir=tmp,
-            record=record != "none",
+            out_dir=tmp if record else None,
+            record=record,
             prepared=prepared,
         )
-        report = outcome.report
-        keep = outcome.rrd_path is not None and (record == "all" or not outcome.passed)
-        rrd = outcome.rrd_path.read_bytes() if keep and outcome.rrd_path else None
+        rrd = outcome.rrd_path.read_bytes() if outcome.rrd_path is not None else None
+    return outcome, rrd
+
+
+def execute_run(
+    run: RunSpec, scenario: Scenario, prepared: Any, record: str
+) -> tuple[dict[str, Any], bytes | None]:
+    """One run in this process: the report as ``lab run`` writes it, and the recording's bytes
+    when it is kept (``record``: failures | all | none).
+
+    ``failures``: the run goes without a recording; a failed one is run again with it (the
+    same run: same scenario, seed and skill), so passing runs pay nothing for recordings. The
+    skill is prepared first even when it is not shared, so that the second pass skips
+    demonstrate + learn (a prepared skill gives the report a fresh run gives).
+    """
+    pin_threads()
+    if prepared is not None:
+        prepared = copy.deepcopy(prepared)  # the object store's arrays are read-only views
+    elif record == "failures":
+        from lab.pipeline import prepare_skill
+
+        prepared = prepare_skill(scenario)
+    outcome, rrd = _run(run, scenario, prepared, record == "all")
+    if record == "failures" and not outcome.passed:
+        outcome, rrd = _run(run, scenario, prepared, True)
+    report = outcome.report
     if rrd is not None:
         report["recording"] = f"{run.run_id}.rrd"
-    elif outcome.rrd_path is not None:
-        report["recording"] = None
+    elif record == "failures":
         report["stages"]["record"] = {"ran": False, "reason": RECORD_NOT_KEPT}
     return report, rrd
 
 
-def _init_ray(address: str | None, workers: int | None) -> bool:
+def init_ray(address: str | None, workers: int | None) -> bool:
     """Connect (or start) Ray; True when this call started it (and so must stop it)."""
     import ray
 
     if ray.is_initialized():
         return False
+    # Ray runs its workers at nice 15 by default; a campaign is the job in the foreground here,
+    # run at the priority `lab run` would have (a cluster's own settings are left alone).
+    if not address:
+        os.environ.setdefault("RAY_worker_niceness", "0")
     env = {"env_vars": dict(THREAD_ENV)}
     if address:
         ray.init(address=address, runtime_env=env, logging_level="WARNING", log_to_driver=True)
@@ -174,7 +193,7 @@ def run_campaign(
         group_size[keys[i]] = group_size.get(keys[i], 0) + 1
     shared = {k for k, c in group_size.items() if reuse and c >= 2}
 
-    started = _init_ray(address, workers) if todo else False
+    started = init_ray(address, workers) if todo else False
     out = CampaignRun(results, 0.0, 0, 0)
     try:
         if not todo:

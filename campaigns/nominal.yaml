@@ -1,0 +1,25 @@
+# Every scenario under 20 seeds drawn from the campaign seed, nothing perturbed: the success
+# rate of each skill over seeds, and so the failure floor every perturbation is measured against.
+# Run: lab campaign campaigns/nominal.yaml [--workers N] [--address ADDR] [--out DIR] [--resume]
+name: nominal
+description: every scenario, 20 seeds, no perturbation (the nominal failure floor)
+seed: 2024                         # the campaign seed: the 20 scenario seeds are drawn from it
+
+scenarios:                         # relative to this file's folder
+  - ../scenarios/bolt_m30_nylon.yaml
+  - ../scenarios/bolt_m24_nylon.yaml
+  - ../scenarios/bolt_m24_steel.yaml
+  - ../scenarios/bolt_m20_nylon.yaml
+  - ../scenarios/bolt_m20_steel.yaml
+  - ../scenarios/bottle_cap.yaml
+  - ../scenarios/faucet_obstacle.yaml
+seeds: 20                          # a count (drawn from 'seed') or a list of seeds
+
+perturbations: {}                  # none: every run is a nominal run
+plan: {kind: grid}
+
+budget:
+  max_runs: 140                    # a plan with more runs is refused
+  max_wall_s: null                 # no run starts after this many seconds (null: no limit)
+
+record: failures                   # keep the Rerun recording of failed runs only (all | none)
