@@ -114,14 +114,20 @@ def execute_run(
     pin_threads()
     if prepared is not None:
         prepared = copy.deepcopy(prepared)  # the object store's arrays are read-only views
-    elif record == "failures":
+    own = None
+    if prepared is None and record == "failures":
         from lab.pipeline import prepare_skill
 
-        prepared = prepare_skill(scenario)
+        prepared = own = prepare_skill(scenario)
     outcome, rrd = _run(run, scenario, prepared, record == "all")
     if record == "failures" and not outcome.passed:
         outcome, rrd = _run(run, scenario, prepared, True)
     report = outcome.report
+    if own is not None:  # the run's own demonstrate + learn, timed in prepare_skill
+        t = report["timings_s"]
+        for k in ("demonstrate", "learn"):
+            t[k] += own.timings_s[k]
+            t["total"] += own.timings_s[k]
     if rrd is not None:
         report["recording"] = f"{run.run_id}.rrd"
     elif record == "failures":
