@@ -201,7 +201,7 @@ def print_summary(summary: dict[str, Any]) -> None:
     causes = summary["scenarios"][ALL]["causes"]
     if causes:
         t = Table(title="failure causes (runs)", box=box.SIMPLE_HEAD, pad_edge=False)
-        t.add_column("cause")
+        t.add_column("cause", no_wrap=True)
         for n in summary["scenarios"]:
             t.add_column(n, justify="right")
         for c in causes:

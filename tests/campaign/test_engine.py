@@ -19,6 +19,7 @@ from lab.campaign.engine import execute_run, prepare
 from lab.campaign.perturb import perturb
 from lab.campaign.plan import RunSpec
 from lab.paths import SCENARIO_DIR
+from lab.record import entity_rows
 from lab.scenario import load_scenario
 
 pytestmark = pytest.mark.slow
@@ -49,19 +50,8 @@ def _reports(d: Path) -> dict[str, dict]:
     return {p.stem: json.loads(p.read_text()) for p in sorted((d / "runs").glob("*.json"))}
 
 
-@pytest.fixture(scope="module")
-def campaign_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    import yaml
-
-    p = tmp_path_factory.mktemp("camp") / "small.yaml"
-    p.write_text(yaml.safe_dump(CAMPAIGN))
-    return p
-
-
-@pytest.fixture(scope="module")
-def interrupted(campaign_file: Path, tmp_path_factory: pytest.TempPathFactory) -> dict:
+def _interrupted(campaign_file: Path, out: Path) -> dict:
     """Start the campaign in a subprocess on 2 workers and press Ctrl-C after the first report."""
-    out = tmp_path_factory.mktemp("a")
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen(
         [
@@ -97,7 +87,19 @@ def interrupted(campaign_file: Path, tmp_path_factory: pytest.TempPathFactory) -
     }
 
 
-def test_interrupt_keeps_whole_reports_only(interrupted: dict) -> None:
+def test_interrupt_resume_and_the_same_reports_on_one_worker(tmp_path: Path) -> None:
+    """One test (the steps build on each other, and xdist must not split them)."""
+    import yaml
+
+    campaign_file = tmp_path / "small.yaml"
+    campaign_file.write_text(yaml.safe_dump(CAMPAIGN))
+    interrupted = _interrupted(campaign_file, tmp_path / "a")
+    _check_interrupt(interrupted)
+    _check_resume(interrupted, campaign_file)
+    _check_one_worker(interrupted, campaign_file, tmp_path / "b")
+
+
+def _check_interrupt(interrupted: dict) -> None:
     assert interrupted["code"] in (130, 0), interrupted["text"]
     names = [p.name for p in interrupted["files"]]
     assert not [n for n in names if n.endswith(".tmp")], names
@@ -110,7 +112,7 @@ def test_interrupt_keeps_whole_reports_only(interrupted: dict) -> None:
         assert "--resume" in interrupted["text"]
 
 
-def test_resume_runs_only_what_is_missing(interrupted: dict, campaign_file: Path) -> None:
+def _check_resume(interrupted: dict, campaign_file: Path) -> None:
     out = interrupted["out"]
     done = {p.stem for p in interrupted["files"] if p.suffix == ".json"}
     # a report left half-written by a killed non-atomic writer must not count as done
@@ -134,7 +136,7 @@ def test_resume_runs_only_what_is_missing(interrupted: dict, campaign_file: Path
     assert set(_reports(out)) == set(planned)
 
 
-def test_same_reports_on_one_worker(interrupted: dict, campaign_file: Path, tmp_path: Path) -> None:
+def _check_one_worker(interrupted: dict, campaign_file: Path, tmp_path: Path) -> None:
     assert cli.main(["campaign", str(campaign_file), "--out", str(tmp_path), "--workers", "1"]) == 0
     a, b = _reports(interrupted["out"]), _reports(tmp_path)
     assert set(a) == set(b) and len(b) == 3
@@ -146,7 +148,8 @@ def test_same_reports_on_one_worker(interrupted: dict, campaign_file: Path, tmp_
     block = summary["scenarios"]["faucet_obstacle"]
     assert block["runs"] == 3 and block["nominal_failure_floor"]["runs"] == 1
     assert set(block["axes"]) == {"grip_force_scale", "obstacle_dy_mm"}
-    assert (tmp_path / "campaign.rrd").stat().st_size > 0
+    rows = entity_rows(tmp_path / "campaign.rrd")
+    assert {"/summary", "/runs", "/success/grip_force_scale/all/rate"} <= set(rows)
     assert any((tmp_path / "plots").glob("success_vs_*.png"))
 
 
