@@ -11,7 +11,7 @@ import os
 from pathlib import Path
 
 from lab import report as rep
-from lab.campaign.engine import run_campaign
+from lab.campaign.engine import ClusterError, run_campaign
 from lab.campaign.errors import CampaignError
 from lab.campaign.perturb import AXES, perturb
 from lab.campaign.plan import RunSpec, plan_runs
@@ -78,18 +78,21 @@ def campaign_command(
     _writable(out)
     store = RunStore(out)
     with CampaignProgress(len(runs)) as progress:
-        cr = run_campaign(
-            runs,
-            scenarios,
-            store,
-            record=campaign.spec.record,
-            address=address,
-            workers=workers,
-            resume=resume,
-            reuse=reuse,
-            max_wall_s=campaign.spec.budget.max_wall_s,
-            on_result=progress,
-        )
+        try:
+            cr = run_campaign(
+                runs,
+                scenarios,
+                store,
+                record=campaign.spec.record,
+                address=address,
+                workers=workers,
+                resume=resume,
+                reuse=reuse,
+                max_wall_s=campaign.spec.budget.max_wall_s,
+                on_result=progress,
+            )
+        except ClusterError as exc:
+            raise CampaignError(file, "", f"--address {address}: {exc}") from exc
     summary = build_summary(campaign, runs, cr)
     plots = write_plots(summary, out / "plots")
     summary["plots"] = (

@@ -39,6 +39,10 @@ THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THRE
 RECORD_NOT_KEPT = "campaign: passed run, recorded for failures only (record: failures)"
 
 
+class ClusterError(RuntimeError):
+    """The Ray cluster given by ``--address`` cannot be reached (one line, exit 2)."""
+
+
 @dataclass
 class RunResult:
     """What the driver knows about one run once it has finished (or could not)."""
@@ -147,7 +151,12 @@ def init_ray(address: str | None, workers: int | None) -> bool:
         os.environ.setdefault("RAY_worker_niceness", "0")
     env = {"env_vars": dict(THREAD_ENV)}
     if address:
-        ray.init(address=address, runtime_env=env, logging_level="WARNING", log_to_driver=True)
+        try:
+            ray.init(address=address, runtime_env=env, logging_level="WARNING")
+        except (ConnectionError, RuntimeError) as exc:
+            lines = [ln for ln in str(exc).splitlines() if ln.strip()]
+            first = lines[0] if lines else str(exc)
+            raise ClusterError(f"cannot connect to the Ray cluster ({first})") from exc
     else:
         ray.init(
             num_cpus=workers or os.cpu_count() or 1,

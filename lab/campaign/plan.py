@@ -97,7 +97,7 @@ def plan_runs(campaign: Campaign) -> list[RunSpec]:
             if spec.plan.kind == "grid":
                 cells = [(f"c{i:03d}", v) for i, v in enumerate(_grid_cells(spec, axes))]
             else:
-                n = spec.plan.samples or 0
+                n = (spec.plan.samples or 0) if axes else 0  # no axis acts: the nominal run
                 cells = [(f"r{k:03d}", _draw(spec, axes, sc.name, seed, k)) for k in range(n)]
             has_nominal = any(all(v[a] == nominal[a] for a in axes) for _, v in cells)
             if (spec.plan.include_nominal and not has_nominal) or not cells:

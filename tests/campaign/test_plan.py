@@ -58,3 +58,14 @@ def test_random_draws_are_fixed_in_range_and_independent_of_other_scenarios(make
     assert all(-5 <= v["object_yaw_deg"] <= 5 and v["grip_force_scale"] in (0.5, 1.5) for v in vals)
     assert len({v["object_yaw_deg"] for v in vals}) == len(vals)
     assert sum(r.nominal for r in a) == 2 * 3  # the failure floor: one per scenario and seed
+
+
+def test_random_plan_without_an_applicable_axis_is_the_nominal_run(make_campaign) -> None:
+    runs = _runs(
+        make_campaign,
+        scenarios=[BOLT],
+        perturbations={"obstacle_dz_mm": {"range": [-5.0, 5.0]}},
+        plan={"kind": "random", "samples": 4},
+    )
+    assert [r.run_id for r in runs] == [f"bolt_m30_nylon-s{r.seed}-nominal" for r in runs]
+    assert len(runs) == 3 and all(r.nominal for r in runs)
