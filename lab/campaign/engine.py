@@ -39,6 +39,11 @@ THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THRE
 RECORD_NOT_KEPT = "campaign: passed run, recorded for failures only (record: failures)"
 
 
+class RunInfeasible(Exception):
+    """The scripted teacher cannot demonstrate this run's scenario: a measured outcome of the
+    perturbation (cause "demonstration infeasible"), not a crash. One string: picklable."""
+
+
 class ClusterError(RuntimeError):
     """The Ray cluster given by ``--address`` cannot be reached (one line, exit 2)."""
 
@@ -53,6 +58,7 @@ class RunResult:
     skill_key: str
     error: str | None = None
     resumed: bool = False
+    infeasible: bool = False
 
     @property
     def passed(self) -> bool:
@@ -84,9 +90,13 @@ def pin_threads() -> None:
 def prepare(scenario: Scenario) -> Any:
     """Demonstrate + fit once (a Ray task body; also used in-process by the benchmark)."""
     pin_threads()
+    from lab.demo.demonstrator import DemonstrationError
     from lab.pipeline import prepare_skill
 
-    return prepare_skill(scenario)
+    try:
+        return prepare_skill(scenario)
+    except DemonstrationError as exc:
+        raise RunInfeasible(str(exc)) from None
 
 
 def _run(run: RunSpec, scenario: Scenario, prepared: Any, record: bool) -> tuple[Any, bytes | None]:
@@ -115,6 +125,17 @@ def execute_run(
     skill is prepared first even when it is not shared, so that the second pass skips
     demonstrate + learn (a prepared skill gives the report a fresh run gives).
     """
+    from lab.demo.demonstrator import DemonstrationError
+
+    try:
+        return _execute_run(run, scenario, prepared, record)
+    except DemonstrationError as exc:
+        raise RunInfeasible(str(exc)) from None
+
+
+def _execute_run(
+    run: RunSpec, scenario: Scenario, prepared: Any, record: str
+) -> tuple[dict[str, Any], bytes | None]:
     pin_threads()
     if prepared is not None:
         prepared = copy.deepcopy(prepared)  # the object store's arrays are read-only views
@@ -249,6 +270,9 @@ def run_campaign(
                     skill = "shared" if keys[i] in shared else "own"
                     try:
                         report, rrd = ray.get(r)
+                    except RunInfeasible as exc:
+                        msg = str(getattr(exc, "cause", None) or exc)
+                        results[i] = RunResult(runs[i], None, skill, keys[i], msg, infeasible=True)
                     except Exception as exc:  # a crashed run is named, never counted a pass
                         results[i] = RunResult(runs[i], None, skill, keys[i], _first_line(exc))
                     else:

@@ -50,7 +50,13 @@ def _others_nominal(run: RunSpec, axis: str) -> bool:
 
 def _run_row(res: RunResult) -> dict[str, Any]:
     r = res.report or {}
-    fails = list(r.get("failures", [])) if res.report is not None else [f"crashed: {res.error}"]
+    if res.report is not None:
+        fails = list(r.get("failures", []))
+        causes = causes_of(fails)
+    elif res.infeasible:
+        fails, causes = [f"demonstration infeasible: {res.error}"], ["demonstration infeasible"]
+    else:
+        fails, causes = [f"crashed: {res.error}"], ["crash"]
     return {
         "run_id": res.run.run_id,
         "scenario": res.run.scenario,
@@ -58,7 +64,7 @@ def _run_row(res: RunResult) -> dict[str, Any]:
         "values": res.run.values,
         "nominal": res.run.nominal,
         "passed": res.passed,
-        "causes": causes_of(fails) if res.report is not None else ["crash"],
+        "causes": causes,
         "failures": fails,
         "skill": res.skill,
         "skill_key": res.skill_key,
@@ -130,7 +136,8 @@ def build_summary(campaign: Campaign, runs: list[RunSpec], cr: CampaignRun) -> d
         "runs_planned": len(runs),
         "runs_done": len(done),
         "runs_resumed": sum(1 for r in done if r.resumed),
-        "runs_crashed": sum(1 for r in done if r.report is None),
+        "runs_crashed": sum(1 for r in done if r.report is None and not r.infeasible),
+        "runs_infeasible": sum(1 for r in done if r.infeasible),
         "runs_not_run": [r.run_id for r, x in zip(runs, cr.results, strict=True) if x is None],
         "interrupted": cr.interrupted,
         "budget_stopped": cr.budget_stopped,

@@ -95,3 +95,16 @@ def test_store_writes_atomically_and_resume_checks_the_run(tmp_path: Path, make_
     assert store.load_complete(b) is None  # truncated: run again
     store.json_path(b.run_id).write_text(store.json_path(a.run_id).read_text())
     assert store.load_complete(b) is None  # another run's report under this name
+
+
+def test_an_undemonstrable_run_is_a_failure_with_its_cause_not_a_crash(make_campaign) -> None:
+    c = load_campaign(make_campaign(scenarios=[FAUCET], seeds=1))
+    runs = plan_runs(c)[:2]
+    res = [
+        RunResult(runs[0], _report(runs[0], True, []), "own", "k"),
+        RunResult(runs[1], None, "own", "k", "twist demonstration: ...", infeasible=True),
+    ]
+    s = build_summary(c, runs, CampaignRun(res, 1.0, 1, 0))
+    assert s["runs_crashed"] == 0 and s["runs_infeasible"] == 1
+    assert s["scenarios"]["all"]["causes"] == {"demonstration infeasible": 1}
+    assert s["scenarios"]["all"]["passes"] == 1 and s["scenarios"]["all"]["runs"] == 2
