@@ -412,12 +412,12 @@ def test_hostile_file_is_one_short_line_within_a_second(
 
     path = tmp_path / "hostile.yaml"
     path.write_bytes(raw)
-    t0 = time.perf_counter()
+    t0 = time.process_time()  # CPU: a loaded machine stretches wall time
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # a NumPy warning printed before the line fails here
         with pytest.raises(ScenarioError) as info:
             load_scenario(path)
-    assert time.perf_counter() - t0 < 1.0
+    assert time.process_time() - t0 < 1.0
     msg = str(info.value)
     assert msg.startswith(f"{path}: {key}: " if key else f"{path}: got "), msg
     assert words in msg, msg

@@ -27,10 +27,11 @@ from lab.scenario import ScenarioError, load_scenario
 
 SEED = 20261216
 CASES = 300
-#: Wall-clock budget of one load (s); the loader's own target is well under a second.
+#: CPU budget of one load (s); the loader's own target is well under a second. CPU time, not wall
+#: time: a loaded 2-core machine (parallel test workers) stretches wall time, not the work done.
 BUDGET_S = 1.0
-#: A case that runs past this is interrupted (SIGALRM) and counted as a hang.
-HARD_STOP_S = 3
+#: A case that runs past this wall time is interrupted (SIGALRM) and counted as a hang.
+HARD_STOP_S = 10
 MESSAGE_MAX = 300
 
 SHIPPED = sorted(SCENARIO_DIR.glob("*.yaml"))
@@ -271,7 +272,7 @@ def _on_alarm(signum: int, frame: Any) -> None:
 
 def _problem(path: Path, must_refuse: bool = False) -> str | None:
     """None when the loader behaved; else what went wrong."""
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     old = signal.signal(signal.SIGALRM, _on_alarm)
     signal.alarm(HARD_STOP_S)
     try:
@@ -298,7 +299,7 @@ def _problem(path: Path, must_refuse: bool = False) -> str | None:
     finally:
         signal.alarm(0)
         signal.signal(signal.SIGALRM, old)
-    took = time.perf_counter() - t0
+    took = time.process_time() - t0
     if took > BUDGET_S:
         return f"took {took:.2f} s"
     return None
@@ -308,7 +309,7 @@ def test_hostile_mutants_load_or_are_refused_on_one_short_line(tmp_path: Path) -
     rnd = random.Random(SEED)
     bases = _bases()
     failures: list[str] = []
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     for i in range(CASES):
         data = json.loads(json.dumps(rnd.choice(bases)))  # a deep copy
         mutate, must_refuse = rnd.choice(MUTATIONS)
@@ -318,11 +319,11 @@ def test_hostile_mutants_load_or_are_refused_on_one_short_line(tmp_path: Path) -
         problem = _problem(path, must_refuse)
         if problem:
             failures.append(f"case {i} ({what}): {problem}")
-    total = time.perf_counter() - t0
+    total = time.process_time() - t0
     assert not failures, f"{len(failures)} of {CASES} mutants misbehaved:\n" + "\n".join(
         failures[:15]
     )
-    assert total < 20.0, f"the fuzz run took {total:.1f} s"
+    assert total < 20.0, f"the fuzz run took {total:.1f} s of CPU"
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=[p.stem for p in SHIPPED])

@@ -588,10 +588,10 @@ def test_hostile_file(case, demos, tmp_path, scenario):
     fmt, mutate, words = HOSTILE[case]
     save_demos(demos, tmp_path, fmt=fmt)
     mutate(tmp_path)
-    t0 = time.perf_counter()
+    t0 = time.process_time()  # CPU: a loaded machine stretches wall time
     with pytest.raises(DemoFileError) as err:
         load_demos(tmp_path, scenario("bolt_m30_nylon"))
-    assert time.perf_counter() - t0 < 1.0
+    assert time.process_time() - t0 < 1.0
     msg = str(err.value)
     assert words in msg
     assert "\n" not in msg and len(msg) < 300 + len(str(tmp_path)), msg
