@@ -53,9 +53,19 @@ def _parser() -> argparse.ArgumentParser:
     demos.add_argument("--seed", type=int, default=None)
     demos.add_argument("--format", choices=("csv", "npz"), default="csv")
 
-    replay = sub.add_parser("replay", help="open a recording in the Rerun viewer")
-    replay.add_argument("file", type=Path, metavar="FILE.rrd")
-    replay.add_argument("--web", action="store_true", help="serve the web viewer instead")
+    replay = sub.add_parser(
+        "replay", help="open a recording (or two, side by side) in the Rerun viewer"
+    )
+    replay.add_argument("files", type=Path, nargs="+", metavar="FILE.rrd", help="one or two")
+    replay.add_argument(
+        "--web", action="store_true", help="serve the web viewer (print its address) instead"
+    )
+    replay.add_argument(
+        "--bind", default="127.0.0.1", help="address the viewer's servers listen on [127.0.0.1]"
+    )
+    replay.add_argument(
+        "--port", type=int, default=None, help="viewer port (web: its HTTP port) [9876; web 9090]"
+    )
     return p
 
 
@@ -291,13 +301,14 @@ def _cmd_demos(args: argparse.Namespace) -> int:
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:
-    from lab import record
+    """Replace this process by the Rerun viewer on the recordings (``lab.replay``)."""
+    from lab import replay
+    from lab.record import RecordingError
 
     try:
-        record.check_recording(args.file)
-    except record.RecordingError as exc:
+        return replay.replay(args.files, web=args.web, bind=args.bind, port=args.port)
+    except (RecordingError, replay.ReplayError) as exc:
         raise InputError(str(exc)) from exc
-    return record.open_viewer(args.file, web=args.web)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -3,39 +3,41 @@
 Why a separate observer: the executor and the learner hand back plain arrays;
 :func:`recording_data` copies what is worth seeing from the stages' results into a
 :class:`RecordingData` and :func:`write_recording` logs it, so recording never changes what is
-simulated (STYLE.md item 13) and can be switched off (``--no-record``) without touching a stage.
-Everything goes through an explicit ``rr.RecordingStream`` (never the global one), time-varying
-data is sent in batches with ``send_columns`` over one ``sim_time`` timeline (DESIGN.md section 7:
-per-step logging costs ~6x the simulation), the robot URDF is logged once as static through Rerun's
-built-in loader and animated by joint transforms, and the default blueprint is built in code. The
-file is written to a temporary name in the target directory and renamed, so a crash never leaves a
+simulated and can be switched off (``--no-record``) without touching a stage. Everything goes
+through an explicit ``rr.RecordingStream`` (never the global one), time-varying data is sent in
+batches with ``send_columns`` over one ``sim_time`` timeline (per-step logging costs several
+times the simulation), the robot URDF is logged once as static through Rerun's built-in loader
+(its primitives then made solid) and animated by joint transforms, and the layout is the
+blueprint's, built in code (:func:`layout`), never the viewer's heuristics. The file is written
+to a temporary name in the target directory and renamed, so a crash never leaves a
 half-written ``.rrd`` under the real name.
 
-Entity layout (all in the robot base frame, m):
+Entity layout (all in the robot base frame, m; :func:`layout` takes a prefix so two recordings
+can be shown side by side, ``lab.replay``):
 
-- ``/<urdf robot name>/...``: the URDF geometry (built-in loader, static);
+- ``/<urdf robot name>/...``: the URDF geometry (built-in loader, static, solid);
   ``/robot/joints/<joint>``: one Transform3D column per joint over ``sim_time``;
   ``/robot/base``: ties the URDF root frame to the world (identity, static).
-- ``/world/bodies/<name>``: objects, fixtures and obstacles (Boxes3D / Ellipsoids3D /
-  Cylinders3D), a Transform3D column when the body moves.
-- ``/world/tcp``: the executed TCP path (static strip) and the TCP point over ``sim_time``.
-- ``/world/demos/{approach,twist}/raw``: demonstrated TCP paths;
-  ``/world/skill/gmr/{mean,band}``: the GMR mean path and its 2-sigma ellipsoids.
-- ``/world/candidates/<method>``: the six approach candidates, one colour per method, the
-  selected one thicker and labelled.
-- ``/plots/twist/{raw,aligned,mean,gmr,gmr_band}``: turned angle (deg, up) against progress (%)
-  as 2-D strips (demonstrations have their own clocks, so they are not put on ``sim_time``).
-- ``/series/...``: rr.Scalars time series on ``sim_time`` (clearance, joints vs limits, twist
-  angle, advance, slip, torques).
+- ``/world/bodies/<name>``: objects, fixtures and obstacles, a Transform3D column when moving.
+- ``/world/tcp/trail``: the executed TCP path, one segment per trace sample, shown up to the
+  time cursor (it grows with time); ``/world/tcp/point``: the TCP now.
+- ``/world/demos/{approach,twist}/raw``: demonstrated TCP paths (taught, i.e. offset, pose);
+  ``/world/skill/gmr/{mean,band}``: the GMR twist transferred to the real object, 2-sigma band.
+- ``/world/candidates/<method>``: the six approach candidates, one fixed colour per method
+  (:data:`METHOD_COLORS`), ``.../label`` a labelled point on each.
+- ``/key``: the colour key (2-D). ``/plots/twist/{angle,deviation}``: the learned twist as
+  2-D plots with drawn axes, ticks and units (progress %, deg).
+- ``/series/<plot>/<line>``: rr.Scalars on ``sim_time``, one view per plot (:data:`PLOT_TITLES`).
+- ``/phases`` (StateChange) and ``/events`` (TextLog): the execution phases on ``sim_time``.
 - ``/verdict`` and ``/provenance``: Markdown documents.
 """
 
 from __future__ import annotations
 
+import math
 import os
-import shutil
-import subprocess
-import sys
+import re
+import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -56,39 +58,73 @@ if TYPE_CHECKING:
     from lab.stage_results import PreparedSkill, RunResults
 
 __all__ = [
+    "APPLICATION_ID",
     "METHOD_COLORS",
+    "PLOT_TITLES",
     "TIMELINE",
     "Body",
     "CandidatePath",
     "GMRBand",
     "JointMotion",
+    "Line",
     "Part",
+    "Phase",
+    "Plot",
     "Profile",
     "RecordingData",
     "RecordingError",
-    "Series",
     "check_recording",
     "entity_rows",
-    "open_viewer",
+    "layout",
+    "plot_title",
     "recording_data",
-    "viewer_command",
     "write_recording",
 ]
 
 TIMELINE = "sim_time"
 APPLICATION_ID = "screwlab"
 
-#: One colour per approach method (DESIGN.md section 8 names), RGB.
-METHOD_COLORS: dict[str, tuple[int, int, int]] = {
-    "none": (150, 150, 150),
+RGB = tuple[int, int, int]
+
+#: One fixed colour per approach method (tab10), RGB; no other entity uses these.
+METHOD_COLORS: dict[str, RGB] = {
+    "none": (127, 127, 127),
     "point_static": (31, 119, 180),
     "point_dynamic": (255, 127, 14),
     "steering": (44, 160, 44),
     "volume_static": (214, 39, 40),
     "volume_dynamic": (148, 103, 189),
 }
-SELECTED_RADIUS_M = 0.004
-CANDIDATE_RADIUS_M = 0.0012
+OBSTACLE_COLOR: RGB = (227, 119, 194)  # pink
+TCP_COLOR: RGB = (23, 190, 207)  # cyan, drawn thicker than any candidate
+GMR_COLOR: RGB = (140, 86, 75)  # brown
+DEMO_COLOR: RGB = (188, 189, 34)  # olive
+OBJECT_COLOR: RGB = (230, 190, 60)
+#: Time series: the measured line, and every limit, target or commanded value in grey.
+MEASURED_COLOR: RGB = (20, 60, 160)
+LIMIT_COLOR: RGB = (150, 150, 150)
+
+SELECTED_RADIUS_M = 0.0018
+CANDIDATE_RADIUS_M = 0.001
+TCP_RADIUS_M = 0.0026
+
+#: View titles of the time-series plots (unit in the title); joints/torques A1..A7 are added.
+PLOT_TITLES: dict[str, str] = {
+    "twist/turned_angle": "turned angle [deg] vs target",
+    "twist/advance": "axial advance [mm] vs expected",
+    "twist/slip": "slip [deg]",
+    "grip/force": "pad force [N] vs commanded (while closed)",
+    "clearance": "clearance [mm] vs margin",
+}
+for _j in range(1, 8):
+    PLOT_TITLES[f"joints/A{_j}"] = f"A{_j} [deg] vs limits"
+    PLOT_TITLES[f"torques/A{_j}"] = f"A{_j} torque [Nm] vs data sheet"
+_TASK_PLOTS = ("twist/turned_angle", "twist/advance", "twist/slip", "grip/force", "clearance")
+
+
+def plot_title(path: str) -> str:
+    """The view title (with unit) of the plot at ``/series/<path>``."""
+    return PLOT_TITLES.get(path, path)
 
 
 class RecordingError(ValueError):
@@ -96,17 +132,30 @@ class RecordingError(ValueError):
 
 
 @dataclass(frozen=True, eq=False)
-class Series:
-    """Scalar time series on ``sim_time``.
+class Line:
+    """One line of a plot: ``t (n,)`` s on ``sim_time``, ``values (n,)`` (NaN: a gap)."""
 
-    path : entity path under ``/series`` (e.g. ``"clearance/min_m"``).
-    t : (n,) s. values : (n,) or (n, k); ``names`` labels the k lines.
-    """
-
-    path: str
+    name: str
     t: np.ndarray
     values: np.ndarray
-    names: tuple[str, ...] = ()
+    color: RGB = MEASURED_COLOR
+    width: float = 1.5
+
+
+@dataclass(frozen=True, eq=False)
+class Plot:
+    """A time-series view: ``path`` under ``/series`` (a key of :data:`PLOT_TITLES`), its lines."""
+
+    path: str
+    lines: tuple[Line, ...]
+
+
+@dataclass(frozen=True)
+class Phase:
+    """An execution phase beginning at ``t`` s on ``sim_time``, e.g. "twist (grip 1)"."""
+
+    t: float
+    label: str
 
 
 @dataclass(frozen=True, eq=False)
@@ -121,7 +170,7 @@ class Part:
     shape: str
     half_sizes: np.ndarray
     T_body_part: np.ndarray = field(default_factory=lambda: np.eye(4))
-    color: tuple[int, int, int] = (180, 180, 180)
+    color: tuple[int, ...] = (180, 180, 180)
     vertices: np.ndarray | None = None
     faces: np.ndarray | None = None
 
@@ -158,7 +207,7 @@ class CandidatePath:
 
 @dataclass(frozen=True, eq=False)
 class GMRBand:
-    """GMR mean path (L, 3) m and its positional covariance (L, 3, 3) m^2."""
+    """GMR mean path (L, 3) m and its positional covariance (L, 3, 3) m^2, where it is drawn."""
 
     mean: np.ndarray
     cov: np.ndarray
@@ -166,7 +215,7 @@ class GMRBand:
 
 @dataclass(frozen=True, eq=False)
 class Profile:
-    """Turned-angle curves for the 2-D twist plot: x progress %, y angle deg, one per curve."""
+    """Turned-angle curves for the 2-D twist plots: x progress %, y angle deg, one per curve."""
 
     raw: tuple[np.ndarray, ...] = ()  # each (n_i, 2)
     aligned: tuple[np.ndarray, ...] = ()
@@ -177,7 +226,10 @@ class Profile:
 
 @dataclass(frozen=True, eq=False)
 class RecordingData:
-    """Everything the recording shows; any stage that did not run leaves its part empty."""
+    """Everything the recording shows; any stage that did not run leaves its part empty.
+
+    ``focus`` (3,) m: where the 3-D view looks (the object), None: the scene's centre.
+    """
 
     scenario: str
     seed: int
@@ -192,7 +244,9 @@ class RecordingData:
     gmr: GMRBand | None = None
     candidates: tuple[CandidatePath, ...] = ()
     profile: Profile | None = None
-    series: tuple[Series, ...] = ()
+    plots: tuple[Plot, ...] = ()
+    phases: tuple[Phase, ...] = ()
+    focus: np.ndarray | None = None
 
 
 def _quat_xyzw(R: np.ndarray) -> np.ndarray:
@@ -203,35 +257,164 @@ def _time(t: np.ndarray) -> rr.TimeColumn:
     return rr.TimeColumn(TIMELINE, duration=np.asarray(t, dtype=float))
 
 
-def blueprint(data: RecordingData) -> rrb.Blueprint:
-    """Default layout: the 3-D scene left; time series, twist profile and verdict right."""
-    groups = sorted({s.path.split("/")[0] for s in data.series})
-    plots = [rrb.TimeSeriesView(origin=f"/series/{g}", name=g.replace("_", " ")) for g in groups]
-    right: list[rrb.Container | rrb.View] = []
-    if plots:
-        right.append(rrb.Tabs(*plots, name="time series"))
-    if data.profile is not None:
-        right.append(rrb.Spatial2DView(origin="/plots/twist", name="twist: turned deg vs %"))
-    right.append(rrb.TextDocumentView(origin="/verdict", name="verdict"))
+def _slug(name: str) -> str:
+    return "".join(ch if ch.isalnum() or ch in "_-" else "_" for ch in name)
+
+
+# -- layout --------------------------------------------------------------------------------------
+
+
+def _urdf_name() -> str:
+    return rru.UrdfTree.from_file_path(ROBOT_URDF).name
+
+
+def layout(
+    prefix: str,
+    plots: Sequence[str],
+    *,
+    profile: bool,
+    phases: bool,
+    focus: Sequence[float] | None = None,
+    title: str = "",
+) -> rrb.Container:
+    """One recording's views under entity ``prefix`` ("" for a file of its own).
+
+    ``plots``: the ``/series`` plot paths present. Left: the 3-D scene over the colour key and
+    the phase lanes; right: tabs of plots (task figures, A1..A7, torques), the learned twist,
+    verdict and provenance, over the event log.
+    """
+    p = prefix.rstrip("/")
+    name = f"{title}: " if title else ""
+    eye = None
+    if focus is not None:
+        f = np.asarray(focus, dtype=float)
+        eye = rrb.EyeControls3D(
+            kind="Orbital",
+            position=f + np.array([0.45, -0.55, 0.35]),
+            look_target=f,
+            eye_up=[0, 0, 1],
+        )
+    hidden = ["series", "plots", "key", "verdict", "provenance", "events", "phases"]
+    trail = f"{p}/world/tcp/trail"
     scene = rrb.Spatial3DView(
-        origin="/",
-        name="scene",
-        contents=["+ /**", "- /series/**", "- /plots/**", "- /verdict", "- /provenance"],
-        overrides={_urdf_prefix() + "/collision_geometries": rrb.EntityBehavior(visible=False)},
+        origin=p or "/",
+        name=f"{name}scene (base frame, m)",
+        contents=[f"+ {p}/**", *(f"- {p}/{h}/**" for h in hidden), *(f"- {p}/{h}" for h in hidden)],
+        overrides={
+            f"{p}/{_urdf_name()}/collision_geometries": rrb.EntityBehavior(visible=False),
+            trail: rrb.VisibleTimeRanges(
+                timeline=TIMELINE,
+                start=rrb.TimeRangeBoundary.infinite(),
+                end=rrb.TimeRangeBoundary.cursor_relative(),
+            ),
+        },
+        eye_controls=eye,
     )
+
+    def series_view(path: str, short: bool = False) -> rrb.TimeSeriesView:
+        t = plot_title(path)
+        return rrb.TimeSeriesView(
+            origin=f"{p}/series/{path}",
+            name=t,
+            plot_legend=rrb.PlotLegend(visible=not short),
+        )
+
+    tabs: list[rrb.Container | rrb.View] = []
+    task = [series_view(s) for s in _TASK_PLOTS if s in plots]
+    if task:
+        tabs.append(rrb.Grid(*task, grid_columns=2, name="task figures"))
+    for group, label in (("joints", "A1–A7 [deg]"), ("torques", "torques A1–A7 [Nm]")):
+        views = [series_view(s, True) for s in plots if s.startswith(group + "/")]
+        if views:
+            tabs.append(rrb.Grid(*views, grid_columns=2, name=label))
+    if profile:
+        tabs.append(
+            rrb.Vertical(
+                rrb.Spatial2DView(
+                    origin=f"{p}/plots/twist/angle",
+                    name="learned twist: turned angle [deg] vs progress [%]",
+                ),
+                rrb.Spatial2DView(
+                    origin=f"{p}/plots/twist/deviation",
+                    name="learned twist: angle − GMR mean [deg] vs progress [%]",
+                ),
+                name="learned twist",
+            )
+        )
+    tabs.append(rrb.TextDocumentView(origin=f"{p}/verdict", name=f"{name}verdict"))
+    tabs.append(rrb.TextDocumentView(origin=f"{p}/provenance", name="provenance"))
+    right: list[rrb.Container | rrb.View] = [rrb.Tabs(*tabs, active_tab=0)]
+    left: list[rrb.Container | rrb.View] = [scene]
+    bottom: list[rrb.View] = [
+        rrb.Spatial2DView(
+            origin=f"{p}/key",
+            name="colour key",
+            visual_bounds=rrb.VisualBounds2D(x_range=[-0.5, 21.5], y_range=[-0.7, 5.7]),
+        )
+    ]
+    if phases:
+        bottom.append(rrb.StateTimelineView(origin=f"{p}/phases", name="phases (sim_time)"))
+        right.append(rrb.TextLogView(origin=f"{p}/events", name="events (sim_time)"))
+    left.append(rrb.Horizontal(*bottom, column_shares=[1, 1][: len(bottom)]))
+    return rrb.Horizontal(
+        rrb.Vertical(*left, row_shares=[3, 1]),
+        rrb.Vertical(*right, row_shares=[4, 1][: len(right)]),
+        column_shares=[5, 4],
+    )
+
+
+def blueprint(data: RecordingData) -> rrb.Blueprint:
+    """The recording's default blueprint: :func:`layout`, side panels collapsed."""
+    root = layout(
+        "",
+        [pl.path for pl in data.plots],
+        profile=data.profile is not None,
+        phases=bool(data.phases),
+        focus=data.focus,
+    )
+    return panels(root)
+
+
+def panels(*parts: rrb.Container | rrb.View) -> rrb.Blueprint:
+    """A blueprint around ``parts``: blueprint and selection panels collapsed, time panel on."""
     return rrb.Blueprint(
-        rrb.Horizontal(scene, rrb.Vertical(*right), column_shares=[3, 2]),
-        collapse_panels=False,
+        *parts,
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
+        rrb.TimePanel(state="collapsed", timeline=TIMELINE, play_state="paused"),
+        auto_layout=False,
+        auto_views=False,
     )
 
 
-def _urdf_prefix() -> str:
-    return "/" + rru.UrdfTree.from_file_path(ROBOT_URDF).name
+# -- logging -------------------------------------------------------------------------------------
+
+_URDF_SHAPES = {"box": rr.Boxes3D, "cylinder": rr.Cylinders3D, "capsule": rr.Capsules3D}
+
+
+def _urdf_visual_shapes(tree: rru.UrdfTree) -> list[tuple[str, type]]:
+    """(entity path, archetype) of every URDF visual the loader draws as a primitive.
+
+    The loader gives primitives no fill mode (they render as see-through wireframes); the
+    URDF says which primitive each visual is, in the order the loader numbers them.
+    """
+    out: list[tuple[str, type]] = []
+    root = ET.parse(ROBOT_URDF).getroot()
+    for link in root.findall("link"):
+        paths = tree.get_visual_geometry_paths(link.get("name", ""))
+        for path, visual in zip(paths, link.findall("visual"), strict=False):
+            geom = visual.find("geometry")
+            kind = next(iter(geom), None) if geom is not None else None
+            if kind is not None and kind.tag in _URDF_SHAPES:
+                out.append((path, _URDF_SHAPES[kind.tag]))
+    return out
 
 
 def _log_robot(rec: rr.RecordingStream, motion: JointMotion | None) -> None:
     rec.log_file_from_path(ROBOT_URDF, static=True)
     tree = rru.UrdfTree.from_file_path(ROBOT_URDF)
+    for path, arch in _urdf_visual_shapes(tree):
+        rec.log(path, arch.from_fields(fill_mode="solid"), static=True)
     rec.log(
         "robot/base",
         rr.Transform3D(parent_frame="tf#/", child_frame=tree.root_link().name),
@@ -271,31 +454,13 @@ def _log_parts(rec: rr.RecordingStream, path: str, parts: Sequence[Part]) -> Non
         quats = [_quat_xyzw(p.T_body_part[:3, :3]) for p in ps]
         colors = [p.color for p in ps]
         half = np.array([p.half_sizes for p in ps], dtype=float)
+        common = {"centers": centers, "quaternions": quats, "colors": colors, "fill_mode": "solid"}
         if shape == "box":
-            arch = rr.Boxes3D(
-                half_sizes=half,
-                centers=centers,
-                quaternions=quats,
-                colors=colors,
-                fill_mode="solid",
-            )
+            arch: Any = rr.Boxes3D(half_sizes=half, **common)
         elif shape == "ellipsoid":
-            arch = rr.Ellipsoids3D(
-                half_sizes=half,
-                centers=centers,
-                quaternions=quats,
-                colors=colors,
-                fill_mode="solid",
-            )
+            arch = rr.Ellipsoids3D(half_sizes=half, **common)
         elif shape == "cylinder":
-            arch = rr.Cylinders3D(
-                lengths=2.0 * half[:, 2],
-                radii=half[:, 0],
-                centers=centers,
-                quaternions=quats,
-                colors=colors,
-                fill_mode="solid",
-            )
+            arch = rr.Cylinders3D(lengths=2.0 * half[:, 2], radii=half[:, 0], **common)
         else:
             raise ValueError(f"unknown primitive {shape!r} (box | ellipsoid | cylinder | mesh)")
         rec.log(f"{path}/{shape}", arch, static=True)
@@ -336,39 +501,57 @@ def _band_ellipsoids(band: GMRBand, every: int) -> tuple[np.ndarray, np.ndarray,
     return np.array(centers), np.array(half), np.array(quats)
 
 
+def _label_point(P: np.ndarray) -> np.ndarray:
+    """Where a path's label goes: its point farthest from its own start-to-end chord."""
+    P = np.asarray(P, dtype=float)
+    if len(P) < 3:
+        return P[len(P) // 2]
+    a, b = P[0], P[-1]
+    d = b - a
+    n = float(np.dot(d, d))
+    s = np.clip((P - a) @ d / n, 0.0, 1.0) if n > 0 else np.zeros(len(P))
+    dist = np.linalg.norm(P - (a + s[:, None] * d), axis=1)
+    i = int(np.argmax(dist)) if dist.max() > 1e-3 else len(P) // 2
+    return P[i]
+
+
+def _candidate_label(c: CandidatePath) -> str:
+    state = {None: "not checked", False: "infeasible", True: "feasible"}[c.feasible]
+    return f"{c.method}{' (selected)' if c.selected else ''}: {state}"
+
+
 def _log_learning(rec: rr.RecordingStream, data: RecordingData) -> None:
     """Demonstrations, the GMR skill, the candidates and the twist profile."""
     if data.demos_approach:
         rec.log(
             "world/demos/approach/raw",
-            rr.LineStrips3D(list(data.demos_approach), colors=(120, 120, 220), radii=0.001),
+            rr.LineStrips3D(list(data.demos_approach), colors=(*DEMO_COLOR, 150), radii=0.0006),
             static=True,
         )
     if data.demos_twist:
         rec.log(
             "world/demos/twist/raw",
-            rr.LineStrips3D(list(data.demos_twist), colors=(120, 120, 220), radii=0.0005),
+            rr.LineStrips3D(list(data.demos_twist), colors=(*DEMO_COLOR, 150), radii=0.0004),
             static=True,
         )
     if data.gmr is not None:
         rec.log(
             "world/skill/gmr/mean",
-            rr.LineStrips3D([data.gmr.mean], colors=(230, 50, 50), radii=0.001),
+            rr.LineStrips3D([data.gmr.mean], colors=GMR_COLOR, radii=0.0008),
             static=True,
         )
         c, h, q = _band_ellipsoids(data.gmr, every=max(1, len(data.gmr.mean) // 25))
         rec.log(
             "world/skill/gmr/band",
             rr.Ellipsoids3D(
-                centers=c, half_sizes=h, quaternions=q, colors=(230, 50, 50, 60), fill_mode="solid"
+                centers=c, half_sizes=h, quaternions=q, colors=(*GMR_COLOR, 90), fill_mode="solid"
             ),
             static=True,
         )
     for cand in data.candidates:
         rgb = METHOD_COLORS.get(cand.method, (0, 0, 0))
-        alpha = 110 if cand.feasible is False else 255
-        label = cand.method + (" (selected)" if cand.selected else "")
-        label += {None: " (not checked)", False: " (infeasible)", True: ""}[cand.feasible]
+        alpha = 140 if cand.feasible is False else 255
+        label = _candidate_label(cand)
         rec.log(
             f"world/candidates/{cand.method}",
             rr.LineStrips3D(
@@ -376,7 +559,18 @@ def _log_learning(rec: rr.RecordingStream, data: RecordingData) -> None:
                 colors=(*rgb, alpha),
                 radii=SELECTED_RADIUS_M if cand.selected else CANDIDATE_RADIUS_M,
                 labels=label,
-                show_labels=cand.selected,
+                show_labels=False,
+            ),
+            static=True,
+        )
+        rec.log(
+            f"world/candidates/{cand.method}/label",
+            rr.Points3D(
+                [_label_point(cand.positions)],
+                colors=rgb,
+                radii=0.004,
+                labels=cand.method + (" (selected)" if cand.selected else ""),
+                show_labels=True,
             ),
             static=True,
         )
@@ -384,48 +578,239 @@ def _log_learning(rec: rr.RecordingStream, data: RecordingData) -> None:
         _log_profile(rec, data.profile)
 
 
-def _up(xy: np.ndarray) -> np.ndarray:
-    xy = np.asarray(xy, dtype=float)
-    return np.column_stack([xy[:, 0], -xy[:, 1]])  # 2-D views point y down
+def _log_key(rec: rr.RecordingStream, data: RecordingData) -> None:
+    """The colour key: one coloured bar per method and per other coloured thing, its name on it.
+
+    Two columns of bars ten units wide; each name is a label centred on its bar, written in
+    the bar's colour, so the bar's ends show the colour on both sides of the name.
+    """
+    items: list[tuple[str, RGB]] = []
+    by_method = {c.method: c for c in data.candidates}
+    for m, rgb in METHOD_COLORS.items():
+        c = by_method.get(m)
+        items.append((_candidate_label(c) if c is not None else m, rgb))
+    items += [
+        ("executed TCP path", TCP_COLOR),
+        ("obstacle", OBSTACLE_COLOR),
+        ("object", OBJECT_COLOR),
+        ("GMR twist ± 2σ", GMR_COLOR),
+        ("demonstrations", DEMO_COLOR),
+    ]
+    rows = 6
+    xy = np.array([[11.0 * (i // rows), 1.0 * (i % rows)] for i in range(len(items))])
+    strips = [np.array([p, p + np.array([10.0, 0.0])]) for p in xy]
+    colors = [c for _, c in items]
+    rec.log("key/bars", rr.LineStrips2D(strips, colors=colors, radii=0.3), static=True)
+    rec.log(
+        "key/names",
+        rr.Points2D(
+            xy + np.array([5.0, 0.0]),
+            radii=0.01,
+            colors=colors,
+            labels=[n for n, _ in items],
+            show_labels=True,
+        ),
+        static=True,
+    )
+
+
+def _nice_ticks(lo: float, hi: float, n: int = 5) -> np.ndarray:
+    span = hi - lo if hi > lo else 1.0
+    raw = span / n
+    mag = 10.0 ** math.floor(math.log10(raw))
+    step = next(s * mag for s in (1.0, 2.0, 2.5, 5.0, 10.0) if s * mag >= raw)
+    return np.arange(math.ceil(lo / step) * step, hi + step * 1e-9, step)
+
+
+@dataclass(frozen=True)
+class _Axes2D:
+    """Data (x, y) to a 100 x 60 drawing (2-D views point y down); axes drawn at the edges."""
+
+    x0: float
+    x1: float
+    y0: float
+    y1: float
+    width: float = 100.0
+    height: float = 60.0
+
+    def map(self, xy: np.ndarray) -> np.ndarray:
+        xy = np.asarray(xy, dtype=float)
+        u = (xy[:, 0] - self.x0) / (self.x1 - self.x0) * self.width
+        v = -(xy[:, 1] - self.y0) / (self.y1 - self.y0) * self.height
+        return np.column_stack([u, v])
+
+
+def _log_axes(rec: rr.RecordingStream, path: str, ax: _Axes2D, x_title: str, y_title: str) -> None:
+    """Axis lines, ticks with their values and the axis titles (units), as 2-D primitives."""
+    W, H = ax.width, ax.height
+    lines = [np.array([[0.0, 0.0], [W, 0.0]]), np.array([[0.0, 0.0], [0.0, -H]])]
+    grid, pts, labels = [], [], []
+    for x in _nice_ticks(ax.x0, ax.x1):
+        u = float(ax.map(np.array([[x, ax.y0]]))[0, 0])
+        lines.append(np.array([[u, 0.0], [u, 1.5]]))
+        grid.append(np.array([[u, 0.0], [u, -H]]))
+        pts.append([u, 4.0])
+        labels.append(f"{x:g}")
+    for y in _nice_ticks(ax.y0, ax.y1):
+        v = float(ax.map(np.array([[ax.x0, y]]))[0, 1])
+        lines.append(np.array([[-1.5, v], [0.0, v]]))
+        grid.append(np.array([[0.0, v], [W, v]]))
+        pts.append([-7.0, v])
+        labels.append(f"{y:g}")
+    rec.log(
+        f"{path}/axes/grid", rr.LineStrips2D(grid, colors=(225, 225, 225), radii=0.1), static=True
+    )
+    rec.log(
+        f"{path}/axes/lines", rr.LineStrips2D(lines, colors=(60, 60, 60), radii=0.2), static=True
+    )
+    rec.log(
+        f"{path}/axes/ticks",
+        rr.Points2D(pts, radii=0.05, colors=(60, 60, 60), labels=labels, show_labels=True),
+        static=True,
+    )
+    rec.log(
+        f"{path}/axes/titles",
+        rr.Points2D(
+            [[W / 2, 9.0], [-7.0, -H - 5.0]],
+            radii=0.05,
+            colors=(20, 20, 20),
+            labels=[x_title, y_title],
+            show_labels=True,
+        ),
+        static=True,
+    )
+
+
+def _band_strips(ax: _Axes2D, x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> list[np.ndarray]:
+    """A filled band: one vertical segment per sample, as wide as the samples' spacing."""
+    return [ax.map(np.array([[xi, a], [xi, b]])) for xi, a, b in zip(x, lo, hi, strict=True)]
 
 
 def _log_profile(rec: rr.RecordingStream, p: Profile) -> None:
-    """The twist's turned angle against progress: demonstrations, aligned, mean, GMR band."""
-    up = _up
+    """The learned twist: angle vs progress, and its deviation from the GMR mean (band filled)."""
+    curves = [*p.raw, *p.aligned] + [c for c in (p.mean, p.gmr) if c is not None]
+    if not curves:
+        return
+    ys = np.concatenate([np.asarray(c, dtype=float)[:, 1] for c in curves])
+    lo, hi = float(np.nanmin(ys)), float(np.nanmax(ys))
+    pad = 0.05 * (hi - lo if hi > lo else 1.0)
+    ax = _Axes2D(0.0, 100.0, min(0.0, lo - pad), hi + pad)
+    base = "plots/twist/angle"
+    _log_axes(rec, base, ax, "progress [%]", "turned angle [deg]")
     if p.raw:
-        strips = [up(s) for s in p.raw]
-        rec.log("plots/twist/raw", rr.LineStrips2D(strips, colors=(170, 170, 170)), static=True)
-    if p.aligned:
-        strips = [up(s) for s in p.aligned]
-        rec.log("plots/twist/aligned", rr.LineStrips2D(strips, colors=(90, 120, 230)), static=True)
-    if p.mean is not None:
-        rec.log("plots/twist/mean", rr.LineStrips2D([up(p.mean)], colors=(40, 40, 40)), static=True)
-    if p.gmr is not None:
         rec.log(
-            "plots/twist/gmr",
-            rr.LineStrips2D([up(p.gmr)], colors=(230, 50, 50), radii=0.6),
+            f"{base}/raw",
+            rr.LineStrips2D([ax.map(s) for s in p.raw], colors=(190, 190, 190), radii=0.25),
             static=True,
         )
-        if p.gmr_sigma_deg is not None:
-            s = 2.0 * np.asarray(p.gmr_sigma_deg, dtype=float)
-            lo = np.column_stack([p.gmr[:, 0], p.gmr[:, 1] - s])
-            hi = np.column_stack([p.gmr[:, 0], p.gmr[:, 1] + s])
+    if p.aligned:
+        rec.log(
+            f"{base}/aligned",
+            rr.LineStrips2D([ax.map(s) for s in p.aligned], colors=(*DEMO_COLOR, 200), radii=0.25),
+            static=True,
+        )
+    if p.gmr is None:
+        return
+    g = np.asarray(p.gmr, dtype=float)
+    s2 = 2.0 * np.asarray(p.gmr_sigma_deg if p.gmr_sigma_deg is not None else np.zeros(len(g)))
+    width = 0.5 * 100.0 / max(1, len(g) - 1)
+    rec.log(
+        f"{base}/gmr_band",
+        rr.LineStrips2D(
+            _band_strips(ax, g[:, 0], g[:, 1] - s2, g[:, 1] + s2),
+            colors=(*GMR_COLOR, 90),
+            radii=width,
+        ),
+        static=True,
+    )
+    rec.log(f"{base}/gmr", rr.LineStrips2D([ax.map(g)], colors=GMR_COLOR, radii=0.4), static=True)
+
+    # deviation from the GMR mean: the band's width becomes readable
+    base = "plots/twist/deviation"
+    dev = [
+        np.column_stack([a[:, 0], a[:, 1] - np.interp(a[:, 0], g[:, 0], g[:, 1])])
+        for a in (np.asarray(c, dtype=float) for c in p.aligned)
+    ]
+    m = max([float(np.max(s2)) if len(s2) else 0.0] + [float(np.max(np.abs(d[:, 1]))) for d in dev])
+    m = 1.1 * m if m > 0 else 1.0
+    ax = _Axes2D(0.0, 100.0, -m, m)
+    _log_axes(rec, base, ax, "progress [%]", "angle − GMR mean [deg]")
+    rec.log(
+        f"{base}/gmr_band",
+        rr.LineStrips2D(_band_strips(ax, g[:, 0], -s2, s2), colors=(*GMR_COLOR, 90), radii=width),
+        static=True,
+    )
+    rec.log(
+        f"{base}/gmr",
+        rr.LineStrips2D(
+            [ax.map(np.column_stack([g[:, 0], 0 * g[:, 0]]))], colors=GMR_COLOR, radii=0.4
+        ),
+        static=True,
+    )
+    if dev:
+        rec.log(
+            f"{base}/aligned",
+            rr.LineStrips2D([ax.map(d) for d in dev], colors=(*DEMO_COLOR, 220), radii=0.25),
+            static=True,
+        )
+
+
+def _log_plots(rec: rr.RecordingStream, plots: Sequence[Plot]) -> None:
+    for pl in plots:
+        for ln in pl.lines:
+            values = np.asarray(ln.values, dtype=float)
+            if values.shape != (len(ln.t),):
+                raise ValueError(
+                    f"plot {pl.path}/{ln.name}: {values.shape[0]} values for {len(ln.t)} times"
+                )
+            path = f"series/{pl.path}/{_slug(ln.name)}"
             rec.log(
-                "plots/twist/gmr_band",
-                rr.LineStrips2D([up(lo), up(hi)], colors=(230, 50, 50, 120)),
-                static=True,
+                path, rr.SeriesLines(names=ln.name, colors=ln.color, widths=ln.width), static=True
+            )
+            rec.send_columns(
+                path, indexes=[_time(ln.t)], columns=rr.Scalars.columns(scalars=values)
             )
 
 
-def _log_series(rec: rr.RecordingStream, series: Sequence[Series]) -> None:
-    for s in series:
-        values = np.asarray(s.values, dtype=float)
-        if values.shape[0] != len(s.t):
-            raise ValueError(f"series {s.path}: {values.shape[0]} values for {len(s.t)} times")
-        path = f"series/{s.path}"
-        if s.names:
-            rec.log(path, rr.SeriesLines(names=list(s.names)), static=True)
-        rec.send_columns(path, indexes=[_time(s.t)], columns=rr.Scalars.columns(scalars=values))
+def _log_phases(rec: rr.RecordingStream, phases: Sequence[Phase]) -> None:
+    if not phases:
+        return
+    t = np.array([ph.t for ph in phases], dtype=float)
+    labels = [ph.label for ph in phases]
+    rec.send_columns("phases", indexes=[_time(t)], columns=rr.StateChange.columns(state=labels))
+    rec.send_columns(
+        "events",
+        indexes=[_time(t)],
+        columns=rr.TextLog.columns(
+            text=[f"{ph.label} begins at sim_time {ph.t:.2f} s" for ph in phases],
+            level=["INFO"] * len(phases),
+        ),
+    )
+
+
+def _log_tcp(rec: rr.RecordingStream, t: np.ndarray, P: np.ndarray) -> None:
+    """The executed TCP: a trail of segments (one per sample, shown up to the cursor), a point."""
+    P = np.asarray(P, dtype=float)
+    t = np.asarray(t, dtype=float)
+    segs = np.stack([np.vstack([P[:1], P[:-1]]), P], axis=1)  # (n, 2, 3)
+    rec.log(
+        "world/tcp/trail",
+        rr.LineStrips3D.from_fields(colors=TCP_COLOR, radii=TCP_RADIUS_M),
+        static=True,
+    )
+    rec.send_columns(
+        "world/tcp/trail",
+        indexes=[_time(t)],
+        columns=rr.LineStrips3D.columns(strips=list(segs)),
+    )
+    rec.send_columns(
+        "world/tcp/point", indexes=[_time(t)], columns=rr.Points3D.columns(positions=P)
+    )
+    rec.log(
+        "world/tcp/point",
+        rr.Points3D.from_fields(radii=0.005, colors=TCP_COLOR),
+        static=True,
+    )
 
 
 def write_recording(path: str | Path, data: RecordingData) -> Path:
@@ -449,25 +834,12 @@ def write_recording(path: str | Path, data: RecordingData) -> Path:
             )
             _log_robot(rec, data.robot)
             _log_bodies(rec, data.bodies)
-            if data.tcp_positions is not None and data.tcp_t is not None:
-                P = np.asarray(data.tcp_positions, dtype=float)
-                rec.log(
-                    "world/tcp/path",
-                    rr.LineStrips3D([P], colors=(20, 20, 20), radii=0.0008),
-                    static=True,
-                )
-                rec.send_columns(
-                    "world/tcp/point",
-                    indexes=[_time(data.tcp_t)],
-                    columns=rr.Points3D.columns(positions=P),
-                )
-                rec.log(
-                    "world/tcp/point",
-                    rr.Points3D.from_fields(radii=0.006, colors=(255, 200, 0)),
-                    static=True,
-                )
+            if data.tcp_positions is not None and data.tcp_t is not None and len(data.tcp_t):
+                _log_tcp(rec, data.tcp_t, data.tcp_positions)
             _log_learning(rec, data)
-            _log_series(rec, data.series)
+            _log_key(rec, data)
+            _log_plots(rec, data.plots)
+            _log_phases(rec, data.phases)
         os.replace(tmp, path)
     finally:
         if tmp.exists():
@@ -505,33 +877,19 @@ def check_recording(path: str | Path) -> RrdReader:
     return reader
 
 
-def viewer_command(path: str | Path, web: bool = False) -> list[str]:
-    """The rerun-sdk viewer command for a recording (``--web-viewer`` serves it in a browser)."""
-    exe = Path(sys.executable).with_name("rerun")
-    cmd = [str(exe)] if exe.exists() else [shutil.which("rerun") or "rerun"]
-    if web:
-        cmd.append("--web-viewer")
-    cmd.append(str(Path(path)))
-    return cmd
-
-
-def open_viewer(path: str | Path, web: bool = False) -> int:
-    """Run the viewer on a checked recording until the user closes it; returns its exit code."""
-    check_recording(path)
-    return subprocess.call(viewer_command(path, web))
-
-
 # -- what a run's recording shows, built from the stages' results ---------------------------------
 
 _BODY_COLORS = {"fixture": (110, 110, 120), "pedestal": (140, 140, 150), "floor": (200, 200, 200)}
 _ARM_JOINTS = tuple(f"iiwa_joint_{i}" for i in range(1, 8))
+#: Phases in which the fingers squeeze the object (the commanded force applies).
+_CLOSED_PHASES = ("close", "twist", "regrip")
 
 
 def recording_data(results: RunResults, report: dict[str, Any]) -> RecordingData:
     """Copy what the stages produced into the recorder's plain-array form.
 
-    ``report`` is the run's report as far as it is filled (the verdict text shown in the
-    recording is the one the JSON file holds).
+    ``report`` is the run's report as far as it is filled; the verdict shown in the recording
+    is the JSON's, with the candidates' plan times restated on ``sim_time``.
     """
     from lab import report as rep
 
@@ -541,25 +899,74 @@ def recording_data(results: RunResults, report: dict[str, Any]) -> RecordingData
         tcp_t = np.asarray(results.execution.trace.sim_time)
         tcp_p = np.asarray(results.execution.trace.tcp_pos)
     demos = skill.demos if skill is not None else None
-    gmr = None
-    if skill is not None:
-        gmr = GMRBand(np.asarray(skill.twist.mean[:, :3]), np.asarray(skill.twist.cov[:, :3, :3]))
     return RecordingData(
         scenario=sc.name,
         seed=sc.seed,
-        verdict_md=rep.verdict_markdown(rep.to_jsonable(report)),
+        verdict_md=rep.verdict_markdown(rep.to_jsonable(_on_sim_time(results, report))),
         provenance_md=rep.provenance_markdown(report),
         robot=_robot_motion(results),
         bodies=_bodies(results),
         tcp_t=tcp_t,
         tcp_positions=tcp_p,
-        series=_series(results),
+        plots=_plots(results),
+        phases=_phases(results),
         demos_approach=tuple(np.asarray(d.position) for d in demos.approach) if demos else (),
         demos_twist=tuple(np.asarray(d.position) for d in demos.twist) if demos else (),
-        gmr=gmr,
+        gmr=_gmr_where_executed(results),
         candidates=_candidates(results, report),
         profile=_twist_profile(skill, sc.turn_sign) if skill is not None else None,
+        focus=np.asarray(sc.T_base_object()[:3, 3], dtype=float),
     )
+
+
+_PLAN_TIME = re.compile(r"at t = (-?[0-9]+(?:\.[0-9]+)?) s")
+
+
+def _on_sim_time(results: RunResults, report: dict[str, Any]) -> dict[str, Any]:
+    """The report with every candidate's "at t = X s" (plan time) restated on ``sim_time``.
+
+    The executor retimes the selected joint path uniformly (``lab.exec.track.retime``) and
+    starts it at ``sim_time`` 0, so a plan time maps to the ``sim_time`` at which the arm is (or,
+    for a candidate that was not executed, would be) at that point of the path.
+    """
+    checks = results.checked.checks if results.checked is not None else {}
+    cands = report.get("approach", {}).get("candidates") or []
+    if not cands or not checks:
+        return report
+    out = dict(report)
+    out["approach"] = dict(report["approach"])
+    rows = []
+    for c in cands:
+        scale = _retime_scale(checks.get(c["method"]))
+        if scale is None:
+            reasons = [_PLAN_TIME.sub(r"at plan time \1 s", r) for r in c["reasons"]]
+        else:
+            tail = "" if c["selected"] else " if executed"
+            reasons = [
+                _PLAN_TIME.sub(
+                    lambda m, s=scale, tl=tail: f"at sim_time {float(m.group(1)) * s:.2f} s{tl}", r
+                )
+                for r in c["reasons"]
+            ]
+        rows.append({**c, "reasons": reasons})
+    out["approach"]["candidates"] = rows
+    return out
+
+
+def _retime_scale(check: Any) -> float | None:
+    """sim_time per plan second of a candidate's joint path as the executor would run it."""
+    if check is None:
+        return None
+    t, q = np.asarray(getattr(check, "t", ()), dtype=float), np.asarray(getattr(check, "q", ()))
+    if t.ndim != 1 or t.size < 2 or q.shape != (t.size, 7) or t[-1] <= t[0]:
+        return None
+    from lab.exec.track import retime
+    from lab.execute import APPROACH_SPEED_FRACTION
+
+    tree = rru.UrdfTree.from_file_path(ROBOT_URDF)
+    vmax = np.array([tree.get_joint_by_name(j).limit_velocity for j in _ARM_JOINTS])
+    path = retime(t, q, vmax, APPROACH_SPEED_FRACTION)
+    return float(path.t[-1] / (t[-1] - t[0]))
 
 
 def _robot_motion(results: RunResults) -> JointMotion | None:
@@ -588,7 +995,26 @@ def _candidates(results: RunResults, report: dict[str, Any]) -> tuple[CandidateP
     )
 
 
-def _part(g: BodyGeometry, color: tuple[int, int, int]) -> Part | None:
+def _gmr_where_executed(results: RunResults) -> GMRBand | None:
+    """The GMR twist mean and covariance moved onto the real object (the plan's transfer).
+
+    The plan moves the taught twist rigidly (paper Eq. 12), so the covariance turns with the
+    transfer's rotation. Without a plan it stays where it was taught.
+    """
+    skill = results.skill
+    if skill is None:
+        return None
+    mean = np.asarray(skill.twist.mean, dtype=float)
+    cov = np.asarray(skill.twist.cov[:, :3, :3], dtype=float)
+    if results.plan is None:
+        return GMRBand(mean[:, :3], cov)
+    T = np.asarray(results.plan.T_twist, dtype=float)
+    R_taught0 = Rotation.from_euler("xyz", mean[0, 3:6]).as_matrix()
+    R = T[0, :3, :3] @ R_taught0.T
+    return GMRBand(T[:, :3, 3], R @ cov @ R.T)
+
+
+def _part(g: BodyGeometry, color: tuple[int, ...]) -> Part | None:
     """One world collision shape as a recorder primitive (None: a shape it cannot draw)."""
     size = np.asarray(g.size, dtype=float)
     if g.shape == "box":
@@ -602,11 +1028,11 @@ def _part(g: BodyGeometry, color: tuple[int, int, int]) -> Part | None:
     return None
 
 
-def _body_color(g: BodyGeometry) -> tuple[int, int, int]:
+def _body_color(g: BodyGeometry) -> tuple[int, ...]:
     if g.name.startswith("obstacle"):
-        return (220, 60, 60)
+        return (*OBSTACLE_COLOR, 200)
     if g.moving:
-        return (230, 190, 60)
+        return OBJECT_COLOR
     return _BODY_COLORS.get(g.name, (160, 160, 160))
 
 
@@ -625,7 +1051,6 @@ def _bodies(results: RunResults) -> tuple[Body, ...]:
         part = _part(g, _body_color(g))
         if part is None:
             continue
-        name = "".join(ch if ch.isalnum() or ch in "_-" else "_" for ch in g.name)
         T0 = np.asarray(g.T_base, dtype=float)
         t = Ts = None
         if g.moving and tr is not None and len(tr.sim_time):
@@ -635,72 +1060,113 @@ def _bodies(results: RunResults) -> tuple[Body, ...]:
             M[:, 2, 3] = np.asarray(tr.object_advance)
             Ts = T_obj @ M @ (T_inv @ T0)
             t = np.asarray(tr.sim_time, dtype=float)
-        bodies.append(Body(f"{name}_{i}", (part,), T0, t=t, T_base_body_t=Ts))
+        bodies.append(Body(f"{_slug(g.name)}_{i}", (part,), T0, t=t, T_base_body_t=Ts))
     return tuple(bodies)
 
 
-def _with_bounds(x: np.ndarray, *bounds: float | np.floating) -> np.ndarray:
-    """``x`` (k,) and one constant column per bound: a measured line with its limits."""
-    return np.column_stack([x, *(np.full(len(x), b) for b in bounds)])
+def _limit(name: str, t: np.ndarray, value: float) -> Line:
+    """A constant (limit, target) as a grey two-sample line over the plot's time span."""
+    return Line(name, np.array([t[0], t[-1]]), np.full(2, float(value)), LIMIT_COLOR, 1.0)
 
 
-def _series(results: RunResults) -> tuple[Series, ...]:
-    """Time series of the execution trace on ``sim_time`` (empty when nothing executed)."""
+def _phase_names(tr: Any) -> np.ndarray:
+    names = np.asarray(tr.phases, dtype=object)
+    return names[np.asarray(tr.phase, dtype=int)]
+
+
+def _plots(results: RunResults) -> tuple[Plot, ...]:
+    """The execution trace as one plot per quantity on ``sim_time`` (none when nothing ran)."""
     if results.execution is None or not len(results.execution.trace.sim_time):
         return ()
     tr, sc = results.execution.trace, results.scenario
     t = np.asarray(tr.sim_time, dtype=float)
-    margin = sc.checks.clearance_margin_m
-    if sc.expect.min_clearance_m is not None:
-        margin = sc.expect.min_clearance_m
-    clear = np.asarray(tr.clearance, dtype=float)
-    clear = np.where(np.isfinite(clear), clear, np.nan)
-    out = [Series("clearance", t, _with_bounds(clear, margin), ("clearance_m", "margin_m"))]
-    out += _joint_series(results.execution, t)
     angle = sc.turn_sign * np.degrees(np.asarray(tr.object_angle, dtype=float))
     adv = np.asarray(tr.object_advance, dtype=float) * 1000.0
     force = np.asarray(tr.grip_force, dtype=float)
-    out += [
-        Series(
-            "twist/angle_deg",
-            t,
-            _with_bounds(angle, sc.task.turn_deg),
-            ("turned_deg", "target_deg"),
+    closed = np.isin(_phase_names(tr), _CLOSED_PHASES)
+    commanded = np.where(closed, float(sc.grasp.force_n), np.nan)
+    out = [
+        Plot(
+            "twist/turned_angle",
+            (Line("turned", t, angle), _limit("target", t, sc.task.turn_deg)),
         ),
-        Series(
-            "twist/advance_mm",
-            t,
-            _with_bounds(adv, sc.expected_advance_m * 1000.0),
-            ("advance_mm", "expected_mm"),
+        Plot(
+            "twist/advance",
+            (Line("advance", t, adv), _limit("expected", t, sc.expected_advance_m * 1000.0)),
         ),
-        Series("twist/slip_deg", t, np.degrees(np.asarray(tr.slip, dtype=float)), ("slip_deg",)),
-        Series(
-            "grip/force_n", t, _with_bounds(force, sc.grasp.force_n), ("pad_force_n", "commanded_n")
+        Plot("twist/slip", (Line("slip", t, np.degrees(np.asarray(tr.slip, dtype=float))),)),
+        Plot(
+            "grip/force",
+            (
+                Line("pad force reached", t, force),
+                Line("commanded", t, commanded, LIMIT_COLOR, 4.0),  # wide: seen under
+            ),
         ),
-        Series("grip/phase", t, np.asarray(tr.phase, dtype=float), ("phase_index",)),
     ]
-    return tuple(out)
+    clear = np.asarray(tr.clearance, dtype=float)
+    if np.any(np.isfinite(clear)):
+        margin = sc.checks.clearance_margin_m
+        if sc.expect.min_clearance_m is not None:
+            margin = sc.expect.min_clearance_m
+        mm = np.where(np.isfinite(clear), clear, np.nan) * 1000.0
+        out.append(Plot("clearance", (Line("clearance", t, mm), _limit("margin", t, margin * 1e3))))
+    return (*out, *_joint_plots(results.execution, t))
 
 
-def _joint_series(execution: Execution, t: np.ndarray) -> list[Series]:
+def _joint_plots(execution: Execution, t: np.ndarray) -> list[Plot]:
     """Each joint's angle against its range and its torque against the data sheet."""
     tr, f = execution.trace, execution.figures
-    lower, upper = np.radians(f.joint_lower_deg), np.radians(f.joint_upper_deg)
-    q = np.asarray(tr.q, dtype=float)
+    lower, upper = f.joint_lower_deg, f.joint_upper_deg
+    q = np.degrees(np.asarray(tr.q, dtype=float))
     tau = np.asarray(tr.joint_torque, dtype=float)
     tmax = np.asarray(f.max_joint_torque_nm, dtype=float)
     out = []
     for j in range(q.shape[1]):
         a = f"A{j + 1}"
-        angles = np.degrees(_with_bounds(q[:, j], lower[j], upper[j]))
-        out.append(Series(f"joints/{a}", t, angles, (f"{a}_deg", "lower_deg", "upper_deg")))
-        torques = _with_bounds(tau[:, j], -tmax[j], tmax[j])
-        out.append(Series(f"torques/{a}", t, torques, (f"{a}_nm", "min_nm", "max_nm")))
+        out.append(
+            Plot(
+                f"joints/{a}",
+                (Line(a, t, q[:, j]), _limit("lower", t, lower[j]), _limit("upper", t, upper[j])),
+            )
+        )
+    for j in range(q.shape[1]):
+        a = f"A{j + 1}"
+        out.append(
+            Plot(
+                f"torques/{a}",
+                (Line(a, t, tau[:, j]), _limit("−max", t, -tmax[j]), _limit("max", t, tmax[j])),
+            )
+        )
     return out
 
 
+def _phases(results: RunResults) -> tuple[Phase, ...]:
+    """Where each execution phase begins; twists are numbered by grip, regrasps by count."""
+    if results.execution is None or not len(results.execution.trace.sim_time):
+        return ()
+    tr = results.execution.trace
+    t = np.asarray(tr.sim_time, dtype=float)
+    names = _phase_names(tr)
+    starts = np.flatnonzero(np.r_[True, names[1:] != names[:-1]])
+    seq = [str(names[i]) for i in starts]
+    out, grip = [], 0
+    for k, (i, name) in enumerate(zip(starts, seq, strict=True)):
+        later = seq[k + 1 :]
+        if name == "twist":
+            grip += 1
+            label = f"twist (grip {grip})"
+        elif name == "release" and "twist" in later:
+            label = f"regrasp {grip}: release"
+        elif name in ("turn_back", "regrip"):
+            label = f"regrasp {grip}: {name.replace('_', ' ')}"
+        else:
+            label = name
+        out.append(Phase(float(t[i]), label))
+    return tuple(out)
+
+
 def _twist_profile(skill: PreparedSkill, sign: float) -> Profile:
-    """Turned angle (deg, in the task's sense) against progress (%) for the 2-D twist plot."""
+    """Turned angle (deg, in the task's sense) against progress (%) for the 2-D twist plots."""
     tw, ch = skill.twist, skill.twist_channel
 
     def curve(X: np.ndarray) -> np.ndarray:

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -16,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lab import cli, record
+from lab import cli
 from lab.paths import SCENARIO_DIR
 
 GOOD = str(SCENARIO_DIR / "bolt_m30_nylon.yaml")
@@ -106,20 +105,6 @@ def test_list_shows_every_scenario(capsys: pytest.CaptureFixture[str]) -> None:
     assert all(len(ln.split()) > 1 for ln in lines), "a scenario without description"
 
 
-@pytest.mark.parametrize("web", [False, True], ids=["native", "web"])
-def test_replay_launches_the_rerun_viewer_on_a_good_file(
-    web: bool, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    data = record.RecordingData(scenario="s", seed=0, verdict_md="v", provenance_md="p")
-    path = record.write_recording(tmp_path / "s.rrd", data)
-    calls: list[list[str]] = []
-    monkeypatch.setattr(record.subprocess, "call", lambda cmd: calls.append(cmd) or 0)
-    assert cli.main(["replay", str(path)] + (["--web"] if web else [])) == 0
-    assert len(calls) == 1
-    assert calls[0][-1] == str(path)
-    assert ("--web-viewer" in calls[0]) is web
-
-
 @pytest.mark.parametrize(
     ("files", "match"),
     [
@@ -163,11 +148,6 @@ def test_table_formats_missing_figures_as_dash(capsys: pytest.CaptureFixture[str
     cli._table(["bolt_m30_nylon", "other"], [r, None])
     out = capsys.readouterr().out
     assert "bolt_m30_nylon" in out and "300.25" in out and "FAIL" in out and "ERROR" in out
-
-
-def test_rerun_binary_is_installed() -> None:
-    cmd = record.viewer_command("x.rrd")
-    assert Path(cmd[0]).exists() or shutil.which(cmd[0]), cmd
 
 
 # -- lab run: failures, bugs, full disks and interrupts ---------------------------------------

@@ -73,10 +73,25 @@ def _data(n: int, *, n_twist: int = 4) -> rec.RecordingData:
             gmr=g.random((L, 2)),
             gmr_sigma_deg=np.ones(L),
         ),
-        series=(
-            rec.Series("clearance/min_m", t, np.ones(n)),
-            rec.Series("joints/A1", t, np.ones((n, 3)), ("q", "lower", "upper")),
+        plots=(
+            rec.Plot(
+                "clearance",
+                (
+                    rec.Line("clearance", t, np.linspace(50.0, 12.0, n)),
+                    rec.Line("margin", t[[0, -1]], np.full(2, 10.0), rec.LIMIT_COLOR),
+                ),
+            ),
+            rec.Plot(
+                "joints/A1",
+                (
+                    rec.Line("A1", t, np.linspace(0.0, 30.0, n)),
+                    rec.Line("lower", t[[0, -1]], np.full(2, -170.0), rec.LIMIT_COLOR),
+                    rec.Line("upper", t[[0, -1]], np.full(2, 170.0), rec.LIMIT_COLOR),
+                ),
+            ),
         ),
+        phases=(rec.Phase(0.0, "approach"), rec.Phase(t[-1] / 2, "twist (grip 1)")),
+        focus=np.array([0.5, 0.0, 0.1]),
     )
 
 
@@ -86,12 +101,17 @@ def test_rows_read_back_equal_rows_logged(tmp_path: Path, n: int) -> None:
     rows = rec.entity_rows(path)
     for j in ARM + FINGERS:
         assert rows[f"/robot/joints/{j}"]["temporal"] == n, j
-    assert rows["/series/clearance/min_m"]["temporal"] == n
-    assert rows["/series/joints/A1"] == {"static": 1, "temporal": n}  # + its SeriesLines names
+    assert rows["/series/clearance/clearance"] == {"static": 1, "temporal": n}  # + SeriesLines
+    assert rows["/series/joints/A1/A1"]["temporal"] == n
+    for limit in ("lower", "upper"):  # a constant costs two samples, not n
+        assert rows[f"/series/joints/A1/{limit}"] == {"static": 1, "temporal": 2}
     assert rows["/world/bodies/bolt"]["temporal"] == n
     assert rows["/world/tcp/point"]["temporal"] == n
+    assert rows["/world/tcp/trail"]["temporal"] == n  # one segment per sample: it grows
+    assert rows["/phases"]["temporal"] == rows["/events"]["temporal"] == 2
     for m in rec.METHOD_COLORS:
         assert rows[f"/world/candidates/{m}"]["static"] == 1
+        assert rows[f"/world/candidates/{m}/label"]["static"] == 1
     for e in (
         "/world/bodies/lamp/ellipsoid",
         "/world/bodies/bolt/cylinder",
@@ -101,10 +121,15 @@ def test_rows_read_back_equal_rows_logged(tmp_path: Path, n: int) -> None:
         "/world/demos/twist/raw",
         "/world/skill/gmr/mean",
         "/world/skill/gmr/band",
-        "/plots/twist/raw",
-        "/plots/twist/aligned",
-        "/plots/twist/gmr",
-        "/plots/twist/gmr_band",
+        "/plots/twist/angle/raw",
+        "/plots/twist/angle/aligned",
+        "/plots/twist/angle/gmr",
+        "/plots/twist/angle/gmr_band",
+        "/plots/twist/angle/axes/ticks",
+        "/plots/twist/deviation/gmr_band",
+        "/plots/twist/deviation/axes/titles",
+        "/key/bars",
+        "/key/names",
         "/verdict",
         "/provenance",
         "/robot/base",
@@ -131,10 +156,10 @@ def test_values_survive_the_round_trip(tmp_path: Path) -> None:
     for c in RrdReader(path).stream():
         if c.entity_path == "/verdict":
             got["verdict"] = c.to_record_batch().to_pydict()["TextDocument:text"][0][0]
-        if c.entity_path == "/series/joints/A1" and not c.is_static:
-            got["a1"] = np.array(c.to_record_batch().to_pydict()["Scalars:scalars"])
+        if c.entity_path == "/series/joints/A1/A1" and not c.is_static:
+            got["a1"] = np.array(c.to_record_batch().column("Scalars:scalars").to_pylist())
     assert got["verdict"] == d.verdict_md
-    np.testing.assert_array_equal(got["a1"], np.asarray(d.series[1].values))
+    np.testing.assert_array_equal(got["a1"][:, 0], np.asarray(d.plots[1].lines[0].values))
 
 
 def test_twist_demos_are_all_there(tmp_path: Path) -> None:
@@ -161,7 +186,7 @@ def test_failed_write_keeps_the_previous_recording(tmp_path: Path) -> None:
 
 def test_series_length_mismatch_is_an_error(tmp_path: Path) -> None:
     d = _data(10)
-    object.__setattr__(d, "series", (rec.Series("x/y", np.arange(10.0), np.ones(9)),))
+    object.__setattr__(d, "plots", (rec.Plot("x", (rec.Line("y", np.arange(10.0), np.ones(9)),)),))
     with pytest.raises(ValueError, match="9 values for 10 times"):
         rec.write_recording(tmp_path / "s.rrd", d)
 
@@ -186,9 +211,233 @@ def test_check_recording_rejects_bad_files(
         rec.check_recording(p)
 
 
-@pytest.mark.parametrize("web", [False, True], ids=["native", "web"])
-def test_viewer_command(tmp_path: Path, web: bool) -> None:
-    cmd = rec.viewer_command(tmp_path / "x.rrd", web=web)
-    assert Path(cmd[0]).name == "rerun"
-    assert cmd[-1] == str(tmp_path / "x.rrd")
-    assert ("--web-viewer" in cmd) is web
+# -- the blueprint, read back from the file ---------------------------------------------------
+
+
+def _blueprint(path: Path) -> dict[str, object]:
+    """Views (kind, name, origin), panel states and per-entity overrides of a file's blueprint."""
+    reader = RrdReader(path)
+    (store,) = reader.blueprints()
+    views: list[tuple[str, str, str]] = []
+    panels: dict[str, int] = {}
+    overrides: dict[str, set[str]] = {}
+    viewport: dict[str, object] = {}
+    for c in reader.stream(store=store):
+        b = c.to_record_batch()
+        cols = set(b.schema.names)
+        if "ViewBlueprint:class_identifier" in cols:
+            for kind, name, origin in zip(
+                b.column("ViewBlueprint:class_identifier").to_pylist(),
+                b.column("ViewBlueprint:display_name").to_pylist(),
+                b.column("ViewBlueprint:space_origin").to_pylist(),
+                strict=True,
+            ):
+                views.append((kind[0], name[0], origin[0]))
+        if "PanelBlueprint:state" in cols or "TimePanelBlueprint:state" in cols:
+            col = (
+                "PanelBlueprint:state"
+                if "PanelBlueprint:state" in cols
+                else "TimePanelBlueprint:state"
+            )
+            panels[c.entity_path] = b.column(col).to_pylist()[-1][0]
+        if "/ViewContents/overrides/" in c.entity_path:
+            entity = "/" + c.entity_path.split("/ViewContents/overrides/", 1)[1]
+            entity = entity.split("/visualizers")[0]
+            overrides.setdefault(entity, set()).update(n for n in cols if ":" in n)
+        if "ViewportBlueprint:auto_layout" in cols:
+            viewport["auto_layout"] = b.column("ViewportBlueprint:auto_layout").to_pylist()[-1][0]
+    return {"views": views, "panels": panels, "overrides": overrides, "viewport": viewport}
+
+
+def test_blueprint_has_every_view_with_units(tmp_path: Path) -> None:
+    bp = _blueprint(rec.write_recording(tmp_path / "s.rrd", _data(30)))
+    views = {origin: (kind, name) for kind, name, origin in bp["views"]}
+    assert views["/"][0] == "3D"
+    assert views["/series/clearance"] == ("TimeSeries", "clearance [mm] vs margin")
+    assert views["/series/joints/A1"] == ("TimeSeries", "A1 [deg] vs limits")
+    for origin, (kind, name) in views.items():
+        if kind == "TimeSeries":
+            assert "[" in name and "]" in name, f"{origin}: no unit in {name!r}"
+    assert views["/plots/twist/angle"][0] == "2D" and "[deg]" in views["/plots/twist/angle"][1]
+    assert views["/plots/twist/deviation"][0] == "2D"
+    assert views["/key"] == ("2D", "colour key")
+    assert views["/phases"][0] == "StateTimeline"
+    assert views["/events"][0] == "TextLog"
+    assert views["/verdict"][0] == views["/provenance"][0] == "TextDocument"
+    # the layout is the blueprint's: side panels collapsed, no heuristics
+    assert bp["panels"]["/blueprint_panel"] == bp["panels"]["/selection_panel"] == 2  # collapsed
+    assert bp["viewport"]["auto_layout"] is False
+    # the TCP trail is shown from the start up to the cursor; collision shapes are hidden
+    assert "VisibleTimeRanges:ranges" in bp["overrides"]["/world/tcp/trail"]
+    assert "EntityBehavior:visible" in bp["overrides"]["/iiwa7_r800_2f85/collision_geometries"]
+
+
+def test_a_run_without_execution_has_no_plots_in_its_blueprint(tmp_path: Path) -> None:
+    d = _data(5)
+    object.__setattr__(d, "plots", ())
+    object.__setattr__(d, "phases", ())
+    bp = _blueprint(rec.write_recording(tmp_path / "s.rrd", d))
+    kinds = {kind for kind, _, _ in bp["views"]}
+    assert "TimeSeries" not in kinds and "StateTimeline" not in kinds and "3D" in kinds
+
+
+def test_colours_are_fixed_and_distinct(tmp_path: Path) -> None:
+    path = rec.write_recording(tmp_path / "s.rrd", _data(10))
+    colors: dict[str, list[int]] = {}
+    for c in RrdReader(path).stream():
+        b = c.to_record_batch()
+        for col in ("LineStrips3D:colors", "SeriesLines:colors"):
+            if col in b.schema.names:
+                colors[c.entity_path] = b.column(col).to_pylist()[0]
+
+    def rgb(packed: int) -> tuple[int, int, int]:
+        return ((packed >> 24) & 255, (packed >> 16) & 255, (packed >> 8) & 255)
+
+    for m, want in rec.METHOD_COLORS.items():
+        assert rgb(colors[f"/world/candidates/{m}"][0]) == want, m
+    assert len(set(rec.METHOD_COLORS.values())) == 6
+    others = {rec.OBSTACLE_COLOR, rec.TCP_COLOR, rec.GMR_COLOR, rec.DEMO_COLOR}
+    assert not others & set(rec.METHOD_COLORS.values())
+    assert rgb(colors["/series/joints/A1/lower"][0]) == rec.LIMIT_COLOR
+    assert rgb(colors["/series/joints/A1/A1"][0]) == rec.MEASURED_COLOR
+
+
+def test_robot_primitives_are_solid(tmp_path: Path) -> None:
+    """Every URDF visual the loader draws as a primitive gets a fill mode (solid, not wires)."""
+    path = rec.write_recording(tmp_path / "s.rrd", _data(3))
+    shapes, filled = set(), set()
+    for c in RrdReader(path).stream():
+        if "/visual_geometries/" not in c.entity_path:
+            continue
+        names = c.to_record_batch().schema.names
+        if any(n.endswith((":radii", ":half_sizes")) for n in names):
+            shapes.add(c.entity_path)
+        if any(n.endswith(":fill_mode") for n in names):
+            filled.add(c.entity_path)
+    assert len(shapes) >= 10 and shapes == filled
+
+
+# -- what the builder makes of a run ----------------------------------------------------------
+
+
+def _trace(phases: list[tuple[str, int]]):  # type: ignore[no-untyped-def]
+    from types import SimpleNamespace
+
+    from lab.exec.figures import PHASES
+
+    idx = np.concatenate([np.full(n, PHASES.index(p)) for p, n in phases])
+    k = len(idx)
+    return SimpleNamespace(
+        sim_time=np.arange(k) * 0.1,
+        q=np.zeros((k, 7)),
+        fingers=np.zeros((k, 2)),
+        tcp_pos=np.zeros((k, 3)),
+        object_angle=np.linspace(0.0, 1.0, k),
+        object_advance=np.linspace(0.0, -1e-3, k),
+        slip=np.zeros(k),
+        joint_torque=np.zeros((k, 7)),
+        grip_force=np.where(np.isin(idx, [3, 4, 7]), 60.0, 0.0),
+        clearance=np.full(k, np.inf),
+        phase=idx,
+        phases=PHASES,
+    )
+
+
+REGRASP = [
+    ("approach", 3),
+    ("settle", 1),
+    ("descend", 2),
+    ("close", 2),
+    ("twist", 4),
+    ("release", 1),
+    ("turn_back", 2),
+    ("regrip", 1),
+    ("twist", 3),
+    ("release", 1),
+    ("retract", 2),
+]
+
+
+def _results(trace):  # type: ignore[no-untyped-def]
+    from types import SimpleNamespace
+
+    from lab.scenario import load_scenario
+
+    figures = SimpleNamespace(
+        joint_lower_deg=(-170.0,) * 7,
+        joint_upper_deg=(170.0,) * 7,
+        max_joint_torque_nm=(176.0,) * 7,
+    )
+    return SimpleNamespace(
+        scenario=load_scenario("scenarios/bottle_cap.yaml"),
+        execution=SimpleNamespace(trace=trace, figures=figures),
+    )
+
+
+def test_phases_name_grips_and_regrasps() -> None:
+    phases = rec._phases(_results(_trace(REGRASP)))
+    assert [p.label for p in phases] == [
+        "approach",
+        "settle",
+        "descend",
+        "close",
+        "twist (grip 1)",
+        "regrasp 1: release",
+        "regrasp 1: turn back",
+        "regrasp 1: regrip",
+        "twist (grip 2)",
+        "release",
+        "retract",
+    ]
+    assert [p.t for p in phases][:3] == pytest.approx([0.0, 0.3, 0.4])
+
+
+def test_each_quantity_has_its_plot_and_commanded_force_only_while_closed() -> None:
+    res = _results(_trace(REGRASP))
+    plots = {p.path: p for p in rec._plots(res)}
+    assert set(plots) == {
+        "twist/turned_angle",
+        "twist/advance",
+        "twist/slip",
+        "grip/force",
+        *(f"joints/A{j}" for j in range(1, 8)),
+        *(f"torques/A{j}" for j in range(1, 8)),
+    }, "no obstacle: no clearance plot"
+    assert all(p in rec.PLOT_TITLES for p in plots)
+    force = {ln.name: ln for ln in plots["grip/force"].lines}
+    names = np.asarray(res.execution.trace.phases)[res.execution.trace.phase]
+    closed = np.isin(names, ["close", "twist", "regrip"])
+    cmd = force["commanded"].values
+    assert np.all(np.isnan(cmd[~closed])) and np.all(cmd[closed] == res.scenario.grasp.force_n)
+    target = {ln.name: ln for ln in plots["twist/turned_angle"].lines}["target"]
+    assert target.color == rec.LIMIT_COLOR and np.all(target.values == 360.0)
+
+
+def test_verdict_times_are_on_sim_time() -> None:
+    from types import SimpleNamespace
+
+    from lab.exec.track import retime
+    from lab.execute import APPROACH_SPEED_FRACTION
+
+    t = np.linspace(0.0, 10.0, 50)
+    q = np.outer(np.sin(np.pi * t / 20.0), np.ones(7))
+    checks = {"none": SimpleNamespace(t=t, q=q), "steering": SimpleNamespace(t=t, q=q[:, :3])}
+    reason = "gripper_base penetrates obstacle 'lamp' by ≥ 27.3 mm at t = 3.04 s"
+    report = {
+        "approach": {
+            "candidates": [
+                {"method": "none", "selected": False, "reasons": [reason]},
+                {"method": "steering", "selected": True, "reasons": [reason]},
+            ]
+        }
+    }
+    res = SimpleNamespace(checked=SimpleNamespace(checks=checks))
+    out = rec._on_sim_time(res, report)
+    vmax = np.radians([98, 98, 100, 130, 140, 180, 180])
+    scale = retime(t, q, vmax, APPROACH_SPEED_FRACTION).t[-1] / 10.0
+    none, steering = out["approach"]["candidates"]
+    assert none["reasons"] == [
+        reason.replace("at t = 3.04 s", f"at sim_time {3.04 * scale:.2f} s if executed")
+    ]
+    assert steering["reasons"] == [reason.replace("at t = 3.04", "at plan time 3.04")]
+    assert report["approach"]["candidates"][0]["reasons"] == [reason], "the report is unchanged"

@@ -8,6 +8,7 @@ failure.
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -90,7 +91,10 @@ def test_recording_holds_what_the_report_says(case, scenario_runs) -> None:
         for c in RrdReader(path).stream()
         if c.entity_path in ("/verdict", "/provenance")
     }
-    assert texts["/verdict"] == rep.verdict_markdown(r)
+    # the JSON's verdict, its candidates' plan times restated on sim_time
+    assert "at t = " not in texts["/verdict"]
+    times = re.compile(r"at (?:t =|sim_time|plan time) -?[0-9.]+ s(?: if executed)?")
+    assert times.sub("at T", texts["/verdict"]) == times.sub("at T", rep.verdict_markdown(r))
     assert f"seed {sc.seed}" in texts["/provenance"]
     assert any(k.startswith("/iiwa7_r800_2f85/visual_geometries") for k in rows)
     if r["stages"]["world"]["ran"]:
@@ -107,8 +111,11 @@ def test_recording_holds_what_the_report_says(case, scenario_runs) -> None:
         k = ex["trace_samples"]
         for j in range(1, 8):
             assert rows[f"/robot/joints/iiwa_joint_{j}"]["temporal"] == k
-        for series in ("clearance", "twist/angle_deg", "twist/advance_mm", "twist/slip_deg"):
-            assert rows[f"/series/{series}"]["temporal"] == k, series
+        series = ["twist/turned_angle/turned", "twist/advance/advance", "twist/slip/slip"]
+        if sc.obstacles:
+            series.append("clearance/clearance")
+        for line in series:
+            assert rows[f"/series/{line}"]["temporal"] == k, line
 
 
 def test_cli_exit_code_and_table(scenario_runs) -> None:
