@@ -34,6 +34,7 @@ can be shown side by side, ``lab.replay``):
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import re
@@ -133,13 +134,18 @@ class RecordingError(ValueError):
 
 @dataclass(frozen=True, eq=False)
 class Line:
-    """One line of a plot: ``t (n,)`` s on ``sim_time``, ``values (n,)`` (NaN: a gap)."""
+    """One entity of a plot: ``t (n,)`` s on ``sim_time``, ``values (n,)`` (NaN: a gap).
+
+    ``names``: ``values`` is ``(n, k)``, k lines of one colour under these legend names (the
+    limits of a plot share one entity: one log call, not k).
+    """
 
     name: str
     t: np.ndarray
     values: np.ndarray
     color: RGB = MEASURED_COLOR
     width: float = 1.5
+    names: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True, eq=False)
@@ -264,8 +270,13 @@ def _slug(name: str) -> str:
 # -- layout --------------------------------------------------------------------------------------
 
 
+@functools.cache
+def _urdf_tree() -> rru.UrdfTree:
+    return rru.UrdfTree.from_file_path(ROBOT_URDF)
+
+
 def _urdf_name() -> str:
-    return rru.UrdfTree.from_file_path(ROBOT_URDF).name
+    return _urdf_tree().name
 
 
 def layout(
@@ -276,12 +287,14 @@ def layout(
     phases: bool,
     focus: Sequence[float] | None = None,
     title: str = "",
+    active_tab: str | None = None,
 ) -> rrb.Container:
     """One recording's views under entity ``prefix`` ("" for a file of its own).
 
     ``plots``: the ``/series`` plot paths present. Left: the 3-D scene over the colour key and
     the phase lanes; right: tabs of plots (task figures, A1..A7, torques), the learned twist,
-    verdict and provenance, over the event log.
+    verdict and provenance, over the event log. ``active_tab``: the first tab whose name
+    contains it is shown (default: the task figures).
     """
     p = prefix.rstrip("/")
     name = f"{title}: " if title else ""
@@ -343,7 +356,9 @@ def layout(
         )
     tabs.append(rrb.TextDocumentView(origin=f"{p}/verdict", name=f"{name}verdict"))
     tabs.append(rrb.TextDocumentView(origin=f"{p}/provenance", name="provenance"))
-    right: list[rrb.Container | rrb.View] = [rrb.Tabs(*tabs, active_tab=0)]
+    names = [str(t.name) for t in tabs]
+    active = next((i for i, n in enumerate(names) if active_tab and active_tab in n), 0)
+    right: list[rrb.Container | rrb.View] = [rrb.Tabs(*tabs, active_tab=active)]
     left: list[rrb.Container | rrb.View] = [scene]
     bottom: list[rrb.View] = [
         rrb.Spatial2DView(
@@ -412,7 +427,7 @@ def _urdf_visual_shapes(tree: rru.UrdfTree) -> list[tuple[str, type]]:
 
 def _log_robot(rec: rr.RecordingStream, motion: JointMotion | None) -> None:
     rec.log_file_from_path(ROBOT_URDF, static=True)
-    tree = rru.UrdfTree.from_file_path(ROBOT_URDF)
+    tree = _urdf_tree()
     for path, arch in _urdf_visual_shapes(tree):
         rec.log(path, arch.from_fields(fill_mode="solid"), static=True)
     rec.log(
@@ -504,6 +519,7 @@ def _band_ellipsoids(band: GMRBand, every: int) -> tuple[np.ndarray, np.ndarray,
 def _label_point(P: np.ndarray) -> np.ndarray:
     """Where a path's label goes: its point farthest from its own start-to-end chord."""
     P = np.asarray(P, dtype=float)
+    P = P[:: max(1, len(P) // 400)]  # a place for a label needs no more than a few hundred
     if len(P) < 3:
         return P[len(P) // 2]
     a, b = P[0], P[-1]
@@ -604,7 +620,7 @@ def _log_key(rec: rr.RecordingStream, data: RecordingData) -> None:
     rec.log(
         "key/names",
         rr.Points2D(
-            xy + np.array([5.0, 0.0]),
+            xy + np.array([5.0, -0.45]),  # labels hang below their point: centre on the bar
             radii=0.01,
             colors=colors,
             labels=[n for n, _ in items],
@@ -657,26 +673,21 @@ def _log_axes(rec: rr.RecordingStream, path: str, ax: _Axes2D, x_title: str, y_t
         grid.append(np.array([[0.0, v], [W, v]]))
         pts.append([-7.0, v])
         labels.append(f"{y:g}")
+    strips = grid + lines
     rec.log(
-        f"{path}/axes/grid", rr.LineStrips2D(grid, colors=(225, 225, 225), radii=0.1), static=True
-    )
-    rec.log(
-        f"{path}/axes/lines", rr.LineStrips2D(lines, colors=(60, 60, 60), radii=0.2), static=True
-    )
-    rec.log(
-        f"{path}/axes/ticks",
-        rr.Points2D(pts, radii=0.05, colors=(60, 60, 60), labels=labels, show_labels=True),
+        f"{path}/axes/lines",
+        rr.LineStrips2D(
+            strips,
+            colors=[(225, 225, 225)] * len(grid) + [(60, 60, 60)] * len(lines),
+            radii=[0.1] * len(grid) + [0.2] * len(lines),
+        ),
         static=True,
     )
+    pts += [[W / 2, 9.0], [-7.0, -H - 5.0]]
+    labels += [x_title, y_title]
     rec.log(
-        f"{path}/axes/titles",
-        rr.Points2D(
-            [[W / 2, 9.0], [-7.0, -H - 5.0]],
-            radii=0.05,
-            colors=(20, 20, 20),
-            labels=[x_title, y_title],
-            show_labels=True,
-        ),
+        f"{path}/axes/labels",
+        rr.Points2D(pts, radii=0.05, colors=(40, 40, 40), labels=labels, show_labels=True),
         static=True,
     )
 
@@ -759,14 +770,17 @@ def _log_plots(rec: rr.RecordingStream, plots: Sequence[Plot]) -> None:
     for pl in plots:
         for ln in pl.lines:
             values = np.asarray(ln.values, dtype=float)
-            if values.shape != (len(ln.t),):
+            shape = (len(ln.t), len(ln.names)) if ln.names else (len(ln.t),)
+            if values.shape != shape:
                 raise ValueError(
                     f"plot {pl.path}/{ln.name}: {values.shape[0]} values for {len(ln.t)} times"
                 )
             path = f"series/{pl.path}/{_slug(ln.name)}"
-            rec.log(
-                path, rr.SeriesLines(names=ln.name, colors=ln.color, widths=ln.width), static=True
+            k = max(1, len(ln.names))
+            style = rr.SeriesLines(
+                names=list(ln.names) or ln.name, colors=[ln.color] * k, widths=[ln.width] * k
             )
+            rec.log(path, style, static=True)
             rec.send_columns(
                 path, indexes=[_time(ln.t)], columns=rr.Scalars.columns(scalars=values)
             )
@@ -963,7 +977,7 @@ def _retime_scale(check: Any) -> float | None:
     from lab.exec.track import retime
     from lab.execute import APPROACH_SPEED_FRACTION
 
-    tree = rru.UrdfTree.from_file_path(ROBOT_URDF)
+    tree = _urdf_tree()
     vmax = np.array([tree.get_joint_by_name(j).limit_velocity for j in _ARM_JOINTS])
     path = retime(t, q, vmax, APPROACH_SPEED_FRACTION)
     return float(path.t[-1] / (t[-1] - t[0]))
@@ -1066,7 +1080,13 @@ def _bodies(results: RunResults) -> tuple[Body, ...]:
 
 def _limit(name: str, t: np.ndarray, value: float) -> Line:
     """A constant (limit, target) as a grey two-sample line over the plot's time span."""
-    return Line(name, np.array([t[0], t[-1]]), np.full(2, float(value)), LIMIT_COLOR, 1.0)
+    return Line(name, np.array([t[0], t[-1]]), np.full(2, float(value)), LIMIT_COLOR, 2.0)
+
+
+def _limits(t: np.ndarray, **bounds: float) -> Line:
+    """Several constants of one plot as one grey entity ``limits`` (two samples, k lines)."""
+    values = np.tile(np.array(list(bounds.values()), dtype=float), (2, 1))
+    return Line("limits", np.array([t[0], t[-1]]), values, LIMIT_COLOR, 2.0, tuple(bounds))
 
 
 def _phase_names(tr: Any) -> np.ndarray:
@@ -1126,7 +1146,7 @@ def _joint_plots(execution: Execution, t: np.ndarray) -> list[Plot]:
         out.append(
             Plot(
                 f"joints/{a}",
-                (Line(a, t, q[:, j]), _limit("lower", t, lower[j]), _limit("upper", t, upper[j])),
+                (Line(a, t, q[:, j]), _limits(t, lower=lower[j], upper=upper[j])),
             )
         )
     for j in range(q.shape[1]):
@@ -1134,7 +1154,7 @@ def _joint_plots(execution: Execution, t: np.ndarray) -> list[Plot]:
         out.append(
             Plot(
                 f"torques/{a}",
-                (Line(a, t, tau[:, j]), _limit("−max", t, -tmax[j]), _limit("max", t, tmax[j])),
+                (Line(a, t, tau[:, j]), _limits(t, min=-tmax[j], max=tmax[j])),
             )
         )
     return out

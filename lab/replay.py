@@ -6,6 +6,8 @@ process *becomes* the viewer (``os.execv`` of the binary): signals reach the pro
 nothing is left behind. The servers bind ``127.0.0.1`` unless ``--bind`` says otherwise (the
 viewer's own default serves the recording to the whole network). A port in use is one line: the
 default port moves to the next free one, a port the user asked for is bad input (exit 2).
+``--web`` serves the web viewer (``--serve-web``) and prints its address rather than letting
+the viewer start a browser itself (on a server that would be a stray child process).
 
 Two recordings are compared in one viewer: their entities are copied under ``/a`` and ``/b`` of
 one merged recording (coordinate frames renamed to match) with a blueprint that puts the two

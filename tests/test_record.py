@@ -85,8 +85,13 @@ def _data(n: int, *, n_twist: int = 4) -> rec.RecordingData:
                 "joints/A1",
                 (
                     rec.Line("A1", t, np.linspace(0.0, 30.0, n)),
-                    rec.Line("lower", t[[0, -1]], np.full(2, -170.0), rec.LIMIT_COLOR),
-                    rec.Line("upper", t[[0, -1]], np.full(2, 170.0), rec.LIMIT_COLOR),
+                    rec.Line(
+                        "limits",
+                        t[[0, -1]],
+                        np.array([[-170.0, 170.0], [-170.0, 170.0]]),
+                        rec.LIMIT_COLOR,
+                        names=("lower", "upper"),
+                    ),
                 ),
             ),
         ),
@@ -103,8 +108,8 @@ def test_rows_read_back_equal_rows_logged(tmp_path: Path, n: int) -> None:
         assert rows[f"/robot/joints/{j}"]["temporal"] == n, j
     assert rows["/series/clearance/clearance"] == {"static": 1, "temporal": n}  # + SeriesLines
     assert rows["/series/joints/A1/A1"]["temporal"] == n
-    for limit in ("lower", "upper"):  # a constant costs two samples, not n
-        assert rows[f"/series/joints/A1/{limit}"] == {"static": 1, "temporal": 2}
+    # both limits in one entity, two samples: a constant costs two rows, not n
+    assert rows["/series/joints/A1/limits"] == {"static": 1, "temporal": 2}
     assert rows["/world/bodies/bolt"]["temporal"] == n
     assert rows["/world/tcp/point"]["temporal"] == n
     assert rows["/world/tcp/trail"]["temporal"] == n  # one segment per sample: it grows
@@ -125,9 +130,9 @@ def test_rows_read_back_equal_rows_logged(tmp_path: Path, n: int) -> None:
         "/plots/twist/angle/aligned",
         "/plots/twist/angle/gmr",
         "/plots/twist/angle/gmr_band",
-        "/plots/twist/angle/axes/ticks",
+        "/plots/twist/angle/axes/labels",
         "/plots/twist/deviation/gmr_band",
-        "/plots/twist/deviation/axes/titles",
+        "/plots/twist/deviation/axes/lines",
         "/key/bars",
         "/key/names",
         "/verdict",
@@ -298,7 +303,7 @@ def test_colours_are_fixed_and_distinct(tmp_path: Path) -> None:
     assert len(set(rec.METHOD_COLORS.values())) == 6
     others = {rec.OBSTACLE_COLOR, rec.TCP_COLOR, rec.GMR_COLOR, rec.DEMO_COLOR}
     assert not others & set(rec.METHOD_COLORS.values())
-    assert rgb(colors["/series/joints/A1/lower"][0]) == rec.LIMIT_COLOR
+    assert [rgb(c) for c in colors["/series/joints/A1/limits"]] == [rec.LIMIT_COLOR] * 2
     assert rgb(colors["/series/joints/A1/A1"][0]) == rec.MEASURED_COLOR
 
 

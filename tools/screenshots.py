@@ -201,8 +201,21 @@ class DevTools:
         os.close(self._r)
 
 
-def _serve(files: list[Path], port: int) -> tuple[subprocess.Popen[bytes], int, int]:
-    """``lab replay --web`` as a child (it becomes the viewer: its pid is the server's)."""
+def _tab_blueprint(path: Path, tab: str, out: Path) -> Path:
+    """A copy of the recording's layout with another tab in front (a ``.rbl`` beside it)."""
+    from lab import record
+
+    plots, profile, phases = replay._plots_in(path)
+    root = record.layout("", plots, profile=profile, phases=phases, active_tab=tab)
+    rbl = out / f"{path.stem}-{tab.replace(' ', '_')}.rbl"
+    record.panels(root).save(record.APPLICATION_ID, rbl)
+    return rbl
+
+
+def _serve(
+    files: list[Path], port: int, extra: list[Path]
+) -> tuple[subprocess.Popen[bytes], int, int]:
+    """The viewer as ``lab replay --web`` runs it, as a child (its pid is the server's)."""
     http = replay.choose_port(replay.DEFAULT_BIND, port, explicit=False, what="web viewer")
     grpc = replay.choose_port(
         replay.DEFAULT_BIND, replay.GRPC_PORT, explicit=False, what="gRPC", avoid=[http]
@@ -211,7 +224,7 @@ def _serve(files: list[Path], port: int) -> tuple[subprocess.Popen[bytes], int, 
     if len(files) == 2:
         merged = replay.compare_file(files[0], files[1])
         shown = [merged, merged.with_suffix(".rbl")]
-    cmd = replay.viewer_command(shown, web=True, port=http, grpc_port=grpc)
+    cmd = replay.viewer_command([*shown, *extra], web=True, port=http, grpc_port=grpc)
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 30
     while replay.port_free(replay.DEFAULT_BIND, http) and time.monotonic() < deadline:
@@ -228,6 +241,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--wait", type=float, default=100.0, help="s to let the page load [100]")
     ap.add_argument("--settle", type=float, default=10.0, help="s to render a moment [10]")
     ap.add_argument("--port", type=int, default=9190, help="web viewer port [9190]")
+    ap.add_argument("--tab", help="show this tab of the layout (e.g. 'learned twist')")
     args = ap.parse_args(argv)
     if not 1 <= len(args.files) <= 2:
         ap.error("give one recording, or two to compare")
@@ -237,11 +251,18 @@ def main(argv: list[str] | None = None) -> int:
     width, height = (int(v) for v in args.size.lower().split("x"))
     chromium = ensure_chromium()
     args.out.mkdir(parents=True, exist_ok=True)
-    server, http, grpc = _serve(list(args.files), args.port)
+    extra = []
+    if args.tab:
+        if len(args.files) != 1:
+            ap.error("--tab works with one recording")
+        extra = [_tab_blueprint(args.files[0], args.tab, args.out)]
+    server, http, grpc = _serve(list(args.files), args.port, extra)
     browser = None
     try:
         browser = DevTools(chromium, width, height)
         stem = "-vs-".join(f.stem for f in args.files)
+        if args.tab:
+            stem += "-" + args.tab.replace(" ", "_")
         ranges = [time_range(f) for f in args.files]
         t0, t1 = min(r[0] for r in ranges), max(r[1] for r in ranges)
         url = f"http://127.0.0.1:{http}/?url=" + quote(
