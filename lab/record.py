@@ -99,6 +99,7 @@ METHOD_COLORS: dict[str, RGB] = {
 OBSTACLE_COLOR: RGB = (227, 119, 194)  # pink
 TCP_COLOR: RGB = (23, 190, 207)  # cyan, drawn thicker than any candidate
 GMR_COLOR: RGB = (140, 86, 75)  # brown
+GMR_BAND_COLOR = (196, 156, 148, 150)  # light brown: the mean stays visible on it
 DEMO_COLOR: RGB = (188, 189, 34)  # olive
 OBJECT_COLOR: RGB = (230, 190, 60)
 #: Time series: the measured line, and every limit, target or commanded value in grey.
@@ -279,6 +280,10 @@ def _urdf_name() -> str:
     return _urdf_tree().name
 
 
+#: What the twist plots' views show of their 150 x 55 drawings (axes, ticks and titles).
+_PLOT_BOUNDS = rrb.VisualBounds2D(x_range=[-16.0, 156.0], y_range=[-66.0, 12.0])
+
+
 def layout(
     prefix: str,
     plots: Sequence[str],
@@ -346,10 +351,12 @@ def layout(
                 rrb.Spatial2DView(
                     origin=f"{p}/plots/twist/angle",
                     name="learned twist: turned angle [deg] vs progress [%]",
+                    visual_bounds=_PLOT_BOUNDS,
                 ),
                 rrb.Spatial2DView(
                     origin=f"{p}/plots/twist/deviation",
                     name="learned twist: angle − GMR mean [deg] vs progress [%]",
+                    visual_bounds=_PLOT_BOUNDS,
                 ),
                 name="learned twist",
             )
@@ -640,14 +647,17 @@ def _nice_ticks(lo: float, hi: float, n: int = 5) -> np.ndarray:
 
 @dataclass(frozen=True)
 class _Axes2D:
-    """Data (x, y) to a 100 x 60 drawing (2-D views point y down); axes drawn at the edges."""
+    """Data (x, y) to a 150 x 55 drawing (2-D views point y down); axes drawn at the edges.
+
+    Wide, because the twist tab shows its two plots one above the other.
+    """
 
     x0: float
     x1: float
     y0: float
     y1: float
-    width: float = 100.0
-    height: float = 60.0
+    width: float = 150.0
+    height: float = 55.0
 
     def map(self, xy: np.ndarray) -> np.ndarray:
         xy = np.asarray(xy, dtype=float)
@@ -665,13 +675,13 @@ def _log_axes(rec: rr.RecordingStream, path: str, ax: _Axes2D, x_title: str, y_t
         u = float(ax.map(np.array([[x, ax.y0]]))[0, 0])
         lines.append(np.array([[u, 0.0], [u, 1.5]]))
         grid.append(np.array([[u, 0.0], [u, -H]]))
-        pts.append([u, 4.0])
+        pts.append([u, 3.0])
         labels.append(f"{x:g}")
     for y in _nice_ticks(ax.y0, ax.y1):
         v = float(ax.map(np.array([[ax.x0, y]]))[0, 1])
         lines.append(np.array([[-1.5, v], [0.0, v]]))
         grid.append(np.array([[0.0, v], [W, v]]))
-        pts.append([-7.0, v])
+        pts.append([-8.0, v - 1.5])
         labels.append(f"{y:g}")
     strips = grid + lines
     rec.log(
@@ -683,7 +693,7 @@ def _log_axes(rec: rr.RecordingStream, path: str, ax: _Axes2D, x_title: str, y_t
         ),
         static=True,
     )
-    pts += [[W / 2, 9.0], [-7.0, -H - 5.0]]
+    pts += [[W / 2, 8.5], [0.0, -H - 7.0]]
     labels += [x_title, y_title]
     rec.log(
         f"{path}/axes/labels",
@@ -724,12 +734,12 @@ def _log_profile(rec: rr.RecordingStream, p: Profile) -> None:
         return
     g = np.asarray(p.gmr, dtype=float)
     s2 = 2.0 * np.asarray(p.gmr_sigma_deg if p.gmr_sigma_deg is not None else np.zeros(len(g)))
-    width = 0.5 * 100.0 / max(1, len(g) - 1)
+    width = 0.5 * ax.width / max(1, len(g) - 1)
     rec.log(
         f"{base}/gmr_band",
         rr.LineStrips2D(
             _band_strips(ax, g[:, 0], g[:, 1] - s2, g[:, 1] + s2),
-            colors=(*GMR_COLOR, 90),
+            colors=GMR_BAND_COLOR,
             radii=width,
         ),
         static=True,
@@ -748,7 +758,7 @@ def _log_profile(rec: rr.RecordingStream, p: Profile) -> None:
     _log_axes(rec, base, ax, "progress [%]", "angle − GMR mean [deg]")
     rec.log(
         f"{base}/gmr_band",
-        rr.LineStrips2D(_band_strips(ax, g[:, 0], -s2, s2), colors=(*GMR_COLOR, 90), radii=width),
+        rr.LineStrips2D(_band_strips(ax, g[:, 0], -s2, s2), colors=GMR_BAND_COLOR, radii=width),
         static=True,
     )
     rec.log(

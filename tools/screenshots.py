@@ -238,7 +238,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=Path("screenshots"))
     ap.add_argument("--at", type=float, nargs="+", metavar="S", help="moments (s of sim_time)")
     ap.add_argument("--size", default="1800x1000", help="window size WxH [1800x1000]")
-    ap.add_argument("--wait", type=float, default=100.0, help="s to let the page load [100]")
+    ap.add_argument("--wait", type=float, default=150.0, help="s to let the page load [150]")
     ap.add_argument("--settle", type=float, default=10.0, help="s to render a moment [10]")
     ap.add_argument("--port", type=int, default=9190, help="web viewer port [9190]")
     ap.add_argument("--tab", help="show this tab of the layout (e.g. 'learned twist')")
