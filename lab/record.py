@@ -690,6 +690,7 @@ def _log_axes(rec: rr.RecordingStream, path: str, ax: _Axes2D, x_title: str, y_t
             strips,
             colors=[(225, 225, 225)] * len(grid) + [(60, 60, 60)] * len(lines),
             radii=[0.1] * len(grid) + [0.2] * len(lines),
+            draw_order=_Z_AXES,
         ),
         static=True,
     )
@@ -697,9 +698,20 @@ def _log_axes(rec: rr.RecordingStream, path: str, ax: _Axes2D, x_title: str, y_t
     labels += [x_title, y_title]
     rec.log(
         f"{path}/axes/labels",
-        rr.Points2D(pts, radii=0.05, colors=(40, 40, 40), labels=labels, show_labels=True),
+        rr.Points2D(
+            pts,
+            radii=0.05,
+            colors=(40, 40, 40),
+            labels=labels,
+            show_labels=True,
+            draw_order=_Z_AXES,
+        ),
         static=True,
     )
+
+
+#: 2-D draw order of the twist plots: band below the demonstrations, below the mean, axes on top.
+_Z_BAND, _Z_DEMOS, _Z_MEAN, _Z_AXES = 10.0, 20.0, 30.0, 40.0
 
 
 def _band_strips(ax: _Axes2D, x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> list[np.ndarray]:
@@ -721,13 +733,20 @@ def _log_profile(rec: rr.RecordingStream, p: Profile) -> None:
     if p.raw:
         rec.log(
             f"{base}/raw",
-            rr.LineStrips2D([ax.map(s) for s in p.raw], colors=(190, 190, 190), radii=0.25),
+            rr.LineStrips2D(
+                [ax.map(s) for s in p.raw], colors=(190, 190, 190), radii=0.25, draw_order=_Z_DEMOS
+            ),
             static=True,
         )
     if p.aligned:
         rec.log(
             f"{base}/aligned",
-            rr.LineStrips2D([ax.map(s) for s in p.aligned], colors=(*DEMO_COLOR, 200), radii=0.25),
+            rr.LineStrips2D(
+                [ax.map(s) for s in p.aligned],
+                colors=(*DEMO_COLOR, 200),
+                radii=0.25,
+                draw_order=_Z_DEMOS,
+            ),
             static=True,
         )
     if p.gmr is None:
@@ -741,10 +760,15 @@ def _log_profile(rec: rr.RecordingStream, p: Profile) -> None:
             _band_strips(ax, g[:, 0], g[:, 1] - s2, g[:, 1] + s2),
             colors=GMR_BAND_COLOR,
             radii=width,
+            draw_order=_Z_BAND,
         ),
         static=True,
     )
-    rec.log(f"{base}/gmr", rr.LineStrips2D([ax.map(g)], colors=GMR_COLOR, radii=0.4), static=True)
+    rec.log(
+        f"{base}/gmr",
+        rr.LineStrips2D([ax.map(g)], colors=GMR_COLOR, radii=0.4, draw_order=_Z_MEAN),
+        static=True,
+    )
 
     # deviation from the GMR mean: the band's width becomes readable
     base = "plots/twist/deviation"
@@ -758,20 +782,30 @@ def _log_profile(rec: rr.RecordingStream, p: Profile) -> None:
     _log_axes(rec, base, ax, "progress [%]", "angle − GMR mean [deg]")
     rec.log(
         f"{base}/gmr_band",
-        rr.LineStrips2D(_band_strips(ax, g[:, 0], -s2, s2), colors=GMR_BAND_COLOR, radii=width),
+        rr.LineStrips2D(
+            _band_strips(ax, g[:, 0], -s2, s2),
+            colors=GMR_BAND_COLOR,
+            radii=width,
+            draw_order=_Z_BAND,
+        ),
         static=True,
     )
     rec.log(
         f"{base}/gmr",
         rr.LineStrips2D(
-            [ax.map(np.column_stack([g[:, 0], 0 * g[:, 0]]))], colors=GMR_COLOR, radii=0.4
+            [ax.map(np.column_stack([g[:, 0], 0 * g[:, 0]]))],
+            colors=GMR_COLOR,
+            radii=0.4,
+            draw_order=_Z_MEAN,
         ),
         static=True,
     )
     if dev:
         rec.log(
             f"{base}/aligned",
-            rr.LineStrips2D([ax.map(d) for d in dev], colors=(*DEMO_COLOR, 220), radii=0.25),
+            rr.LineStrips2D(
+                [ax.map(d) for d in dev], colors=(*DEMO_COLOR, 220), radii=0.25, draw_order=_Z_DEMOS
+            ),
             static=True,
         )
 
