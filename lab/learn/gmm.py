@@ -3,25 +3,39 @@
 Definitions match scikit-learn's ``GaussianMixture(covariance_type="full")``: ``reg`` is added
 to every covariance diagonal, ``log_likelihood`` is the mean per-sample log density and
 ``bic = -2 n log_likelihood + n_params ln n`` with
-``n_params = K d (d + 1) / 2 + K d + K - 1``.
+``n_params = K d (d + 1) / 2 + K d + K - 1``. One EM step is scikit-learn's (E-step with the
+current parameters, its mean log density is the lower bound; M-step; stop when the bound
+changed by less than ``tol``), so from the same initialisation both reach the same parameters.
 
 Initialisations (all seeded): the first is a time-split k-bins (the data are sorted by the
 first column, the time, and split into K equal bins, as pbdlib does for time-indexed
-demonstrations); further ones (``n_init > 1``) are k-means++ style seeds drawn from ``rng``.
-The best final log-likelihood wins.
+demonstrations); further ones (``n_init > 1``) are k-means++ seeds drawn from ``rng``, each
+refined by a few Lloyd steps. The best final log-likelihood wins (the first on a tie).
+
+Why it is fast: every EM run of a fit, and of a whole BIC scan (all K, all initialisations),
+advances in one batch. The components of all runs lie along one axis, so one E-step and one
+M-step are a handful of numpy calls whatever the number of runs; the per-run log-sum-exp is a
+segmented reduction. A run leaves the batch once it has converged.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from lab.learn.arrays import as_array
 
-__all__ = ["GaussianMixtureModel", "select_by_bic"]
+__all__ = ["N_INIT", "GaussianMixtureModel", "select_by_bic"]
 
 SCHEMA = "screwlab.gmm/1"
+#: Initialisations per K of the twist's BIC scan: the k-bins split and four k-means++ seeds.
+N_INIT = 5
+#: Lloyd steps that refine each k-means++ seed before EM starts from its labels.
+LLOYD_STEPS = 5
+_LOG_2PI = math.log(2.0 * math.pi)
+_EPS10 = 10 * np.finfo(float).eps  # scikit-learn's guard against empty components
 
 
 def _rng(rng: np.random.Generator | int | None) -> np.random.Generator:
@@ -34,21 +48,207 @@ def _rng(rng: np.random.Generator | int | None) -> np.random.Generator:
     raise ValueError(f"rng must be a numpy Generator or an int seed, got {type(rng)}")
 
 
-def _log_gauss(X: np.ndarray, means: np.ndarray, covs: np.ndarray) -> np.ndarray:
-    """log N(x; mu_k, Sigma_k) for all samples and components, (n, K)."""
-    d = X.shape[1]
-    L = np.linalg.cholesky(covs)  # (K, d, d)
+# --------------------------------------------------------------------------- batched EM core
+# Components of several mixtures ("runs") lie along one axis C; ``starts`` (M,) are the first
+# component of each run and ``seg`` (C,) the run of each component.
+
+
+def _m_step(X: np.ndarray, R: np.ndarray, reg: float) -> tuple[np.ndarray, ...]:
+    """Weights (C,), means (C, d), covariances (C, d, d) from responsibilities R (C, n).
+
+    The exact (centred) form, scikit-learn's; used for the first step and by the tests.
+    """
+    nk = R.sum(axis=1) + _EPS10
+    means = (R @ X) / nk[:, None]
+    diff = X[None, :, :] - means[:, None, :]  # (C, n, d)
+    covs = np.swapaxes(diff * R[:, :, None], 1, 2) @ diff
+    covs /= nk[:, None, None]
+    covs += reg * np.eye(X.shape[1])
+    return nk / X.shape[0], means, covs
+
+
+def _m_step_moments(
+    X: np.ndarray, XX: np.ndarray, R: np.ndarray, reg: float
+) -> tuple[np.ndarray, ...]:
+    """:func:`_m_step` by moments, ``Sigma = E_r[x x^T] - mu mu^T``: two GEMMs for all C.
+
+    X must be centred and scaled (the scan standardises it), so the moment form loses only
+    about ``eps |x|^2 / sigma^2`` relative to the centred one (1e-12 here): the EM path moves
+    by that much, its fixed point does not.
+    """
+    n, d = X.shape
+    nk = R.sum(axis=1) + _EPS10
+    means = (R @ X) / nk[:, None]
+    covs = (R @ XX).reshape(-1, d, d) / nk[:, None, None]
+    covs -= means[:, :, None] * means[:, None, :]
+    covs += reg * np.eye(d)
+    return nk / n, means, covs
+
+
+def _log_weighted(X: np.ndarray, w: np.ndarray, means: np.ndarray, covs: np.ndarray) -> np.ndarray:
+    """log pi_c + log N(x; mu_c, Sigma_c) for all components and samples, (C, n); exact
+    (centred) form, used for every reported likelihood."""
+    L = np.linalg.cholesky(covs)  # (C, d, d)
     Linv = np.linalg.inv(L)
-    # (x - mu)^T Sigma^-1 (x - mu) = |L^-1 (x - mu)|^2 = |L^-1 x - L^-1 mu|^2
-    sol = X @ np.swapaxes(Linv, 1, 2) - (Linv @ means[:, :, None])[:, None, :, 0]  # (K, n, d)
-    maha = (sol * sol).sum(axis=2)
+    # (x - mu)^T Sigma^-1 (x - mu) = |L^-1 x - L^-1 mu|^2
+    sol = X @ np.swapaxes(Linv, 1, 2)
+    sol -= (Linv @ means[:, :, None])[:, None, :, 0]  # (C, n, d)
+    maha = np.einsum("cnd,cnd->cn", sol, sol)
     logdet = 2.0 * np.log(np.diagonal(L, axis1=1, axis2=2)).sum(axis=1)
-    return (-0.5 * (d * math.log(2.0 * math.pi) + logdet[:, None] + maha)).T
+    return (np.log(w) - 0.5 * (X.shape[1] * _LOG_2PI + logdet))[:, None] - 0.5 * maha
 
 
-def _logsumexp(a: np.ndarray) -> np.ndarray:
-    m = a.max(axis=1, keepdims=True)
-    return (m + np.log(np.exp(a - m).sum(axis=1, keepdims=True)))[:, 0]
+def _log_weighted_moments(
+    X: np.ndarray, XX: np.ndarray, w: np.ndarray, means: np.ndarray, covs: np.ndarray
+) -> np.ndarray:
+    """:func:`_log_weighted` by ``x^T P x - 2 x^T P mu + mu^T P mu`` (``P = Sigma^-1``): one
+    GEMM for all C; for centred, scaled X (see :func:`_m_step_moments`)."""
+    d = X.shape[1]
+    L = np.linalg.cholesky(covs)
+    Linv = np.linalg.inv(L)
+    P = np.swapaxes(Linv, 1, 2) @ Linv  # (C, d, d)
+    Pmu = (P @ means[:, :, None])[:, :, 0]  # (C, d)
+    maha = P.reshape(-1, d * d) @ XX.T  # (C, n)
+    maha -= 2.0 * (Pmu @ X.T)
+    maha += (Pmu * means).sum(axis=1)[:, None]
+    logdet = 2.0 * np.log(np.diagonal(L, axis1=1, axis2=2)).sum(axis=1)
+    return (np.log(w) - 0.5 * (d * _LOG_2PI + logdet))[:, None] - 0.5 * maha
+
+
+def _segment_lse(logp: np.ndarray, starts: np.ndarray, seg: np.ndarray) -> np.ndarray:
+    """log sum_k exp(logp) over the components of each run, (M, n)."""
+    mx = np.maximum.reduceat(logp, starts, axis=0)
+    return mx + np.log(np.add.reduceat(np.exp(logp - mx[seg]), starts, axis=0))
+
+
+def _layout(sizes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.intp)
+    return starts, np.repeat(np.arange(sizes.size), sizes)
+
+
+@dataclass
+class _Run:
+    """One EM run's end: parameters, final mean log-likelihood, convergence."""
+
+    weights: np.ndarray
+    means: np.ndarray
+    covariances: np.ndarray
+    log_likelihood: float
+    converged: bool
+    n_iter: int
+
+
+def _em_batch(
+    X: np.ndarray, inits: list[np.ndarray], reg: float, tol: float, max_iter: int
+) -> list[_Run]:
+    """Run EM from each initial responsibility matrix (n, K_i) at once; one result per init."""
+    sizes = np.array([R.shape[1] for R in inits], dtype=np.intp)
+    n_runs = sizes.size
+    w, mu, cov = _m_step(X, np.concatenate([R.T for R in inits], axis=0), reg)
+    live = np.arange(n_runs)  # runs still iterating, in component order
+    ll_old = np.full(n_runs, -np.inf)
+    n_iter = np.zeros(n_runs, dtype=int)
+    converged = np.zeros(n_runs, dtype=bool)
+    final_w, final_mu, final_cov = np.empty_like(w), np.empty_like(mu), np.empty_like(cov)
+    where = np.concatenate([[0], np.cumsum(sizes)])  # a run's components in the final arrays
+    comp_pos = np.arange(sizes.sum())  # position of each live component in the final arrays
+    starts, seg = _layout(sizes)
+    XX = (X[:, :, None] * X[:, None, :]).reshape(X.shape[0], -1)
+    for it in range(1, max_iter + 1):
+        logp = _log_weighted_moments(X, XX, w, mu, cov)
+        lse = _segment_lse(logp, starts, seg)
+        ll = lse.mean(axis=1)
+        w, mu, cov = _m_step_moments(X, XX, np.exp(logp - lse[seg]), reg)
+        n_iter[live] = it
+        done = np.abs(ll - ll_old[live]) < tol
+        ll_old[live] = ll
+        if it == max_iter:
+            done[:] = True
+        else:
+            converged[live[done]] = True
+        if done.any():
+            leaving = done[seg]
+            pos = comp_pos[leaving]
+            final_w[pos], final_mu[pos], final_cov[pos] = w[leaving], mu[leaving], cov[leaving]
+            stay = ~leaving
+            w, mu, cov, comp_pos = w[stay], mu[stay], cov[stay], comp_pos[stay]
+            live = live[~done]
+            if live.size == 0:
+                break
+            starts, seg = _layout(sizes[live])
+    all_starts, all_seg = _layout(sizes)
+    ll_final = _segment_lse(
+        _log_weighted(X, final_w, final_mu, final_cov), all_starts, all_seg
+    ).mean(axis=1)
+    return [
+        _Run(
+            final_w[where[r] : where[r + 1]],
+            final_mu[where[r] : where[r + 1]],
+            final_cov[where[r] : where[r + 1]],
+            float(ll_final[r]),
+            bool(converged[r]),
+            int(n_iter[r]),
+        )
+        for r in range(n_runs)
+    ]
+
+
+# --------------------------------------------------------------------------- initialisations
+
+
+def _init_kbins(X: np.ndarray, K: int) -> np.ndarray:
+    """Hard responsibilities (n, K): the samples sorted by time, split into K equal bins."""
+    n = X.shape[0]
+    order = np.argsort(X[:, 0], kind="stable")
+    R = np.zeros((n, K))
+    R[order, np.minimum((np.arange(n) * K) // n, K - 1)] = 1.0
+    return R
+
+
+def _init_kmeanspp(X: np.ndarray, K: int, rng: np.random.Generator) -> np.ndarray:
+    """Hard responsibilities (n, K): k-means++ seeds (standardised data), then Lloyd steps."""
+    n = X.shape[0]
+    sd = X.std(0)
+    Xs = (X - X.mean(0)) / np.where(sd > 0, sd, 1.0)
+    centers = np.empty((K, X.shape[1]))
+    centers[0] = Xs[rng.integers(n)]
+    d2 = ((Xs - centers[0]) ** 2).sum(1)
+    for k in range(1, K):
+        total = d2.sum()
+        p = d2 / total if total > 0 else np.full(n, 1.0 / n)
+        centers[k] = Xs[rng.choice(n, p=p)]
+        d2 = np.minimum(d2, ((Xs - centers[k]) ** 2).sum(1))
+    sq = (Xs * Xs).sum(1)
+    for step in range(LLOYD_STEPS + 1):
+        lab = np.argmin(sq[None] - 2.0 * centers @ Xs.T + (centers * centers).sum(1)[:, None], 0)
+        if step == LLOYD_STEPS:
+            break
+        counts = np.bincount(lab, minlength=K)
+        sums = np.zeros_like(centers)
+        np.add.at(sums, lab, Xs)
+        filled = counts > 0  # an emptied cluster keeps its centre
+        centers[filled] = sums[filled] / counts[filled, None]
+    R = np.zeros((n, K))
+    R[np.arange(n), lab] = 1.0
+    return R
+
+
+def _inits(X: np.ndarray, K: int, n_init: int, rng: np.random.Generator) -> list[np.ndarray]:
+    """k-bins, then ``n_init - 1`` k-means++ seeds (K = 1 has one partition: one run)."""
+    if K == 1:
+        return [_init_kbins(X, 1)]
+    return [_init_kbins(X, K)] + [_init_kmeanspp(X, K, rng) for _ in range(n_init - 1)]
+
+
+def _best(runs: list[_Run]) -> _Run:
+    best = runs[0]
+    for r in runs[1:]:
+        if r.log_likelihood > best.log_likelihood:
+            best = r
+    return best
+
+
+# --------------------------------------------------------------------------- the model
 
 
 class GaussianMixtureModel:
@@ -62,7 +262,7 @@ class GaussianMixtureModel:
     rng : numpy Generator or int seed (used only when ``n_init > 1``).
 
     Attributes (after fit): ``weights_`` (K,), ``means_`` (K, d), ``covariances_`` (K, d, d),
-    ``converged_``, ``n_iter_``, ``lower_bound_`` (mean log-likelihood).
+    ``converged_``, ``n_iter_``, ``lower_bound_`` (final mean log-likelihood).
     """
 
     def __init__(
@@ -80,6 +280,10 @@ class GaussianMixtureModel:
             raise ValueError(f"reg must be >= 0, got {reg}")
         if int(n_init) != n_init or n_init < 1:
             raise ValueError(f"n_init must be an integer >= 1, got {n_init}")
+        if int(max_iter) != max_iter or max_iter < 1:
+            raise ValueError(f"max_iter must be an integer >= 1, got {max_iter}")
+        if not tol >= 0:
+            raise ValueError(f"tol must be >= 0, got {tol}")
         self.n_components = int(n_components)
         self.reg = float(reg)
         self.n_init = int(n_init)
@@ -88,33 +292,13 @@ class GaussianMixtureModel:
         self.rng = _rng(rng)
 
     # ------------------------------------------------------------------ init
-    def _m_step(self, X: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, ...]:
-        nk = R.sum(axis=0) + 10 * np.finfo(float).eps
-        means = (R.T @ X) / nk[:, None]
-        diff = X[None, :, :] - means[:, None, :]  # (K, n, d)
-        covs = np.swapaxes(diff * R.T[:, :, None], 1, 2) @ diff / nk[:, None, None]
-        covs += self.reg * np.eye(X.shape[1])
-        return nk / X.shape[0], means, covs
-
     def _init_kbins(self, X: np.ndarray) -> np.ndarray:
-        n, K = X.shape[0], self.n_components
-        order = np.argsort(X[:, 0], kind="stable")
-        R = np.zeros((n, K))
-        R[order, np.minimum((np.arange(n) * K) // n, K - 1)] = 1.0
-        return R
+        """The k-bins initial responsibilities (n, K) (the first initialisation)."""
+        return _init_kbins(X, self.n_components)
 
-    def _init_kmeanspp(self, X: np.ndarray) -> np.ndarray:
-        n, K = X.shape[0], self.n_components
-        Xs = (X - X.mean(0)) / np.where(X.std(0) > 0, X.std(0), 1.0)
-        centers = [Xs[self.rng.integers(n)]]
-        for _ in range(1, K):
-            d2 = np.min([((Xs - c) ** 2).sum(1) for c in centers], axis=0)
-            p = d2 / d2.sum() if d2.sum() > 0 else np.full(n, 1.0 / n)
-            centers.append(Xs[self.rng.choice(n, p=p)])
-        lab = np.argmin([((Xs - c) ** 2).sum(1) for c in centers], axis=0)
-        R = np.zeros((n, K))
-        R[np.arange(n), lab] = 1.0
-        return R
+    def _m_step(self, X: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Weights (K,), means (K, d), covariances (K, d, d) from responsibilities R (n, K)."""
+        return _m_step(X, np.asarray(R, float).T, self.reg)
 
     # ------------------------------------------------------------------- fit
     def fit(self, X: np.ndarray) -> GaussianMixtureModel:
@@ -122,39 +306,20 @@ class GaussianMixtureModel:
         X = as_array(X, "GMM.fit X", ("n", "d"))
         if X.shape[0] < self.n_components:
             raise ValueError(f"GMM.fit needs n >= K = {self.n_components}, got n = {X.shape[0]}")
-        best = None
-        for k in range(self.n_init):
-            R = self._init_kbins(X) if k == 0 else self._init_kmeanspp(X)
-            params = self._m_step(X, R)
-            ll_old = -np.inf
-            converged = False
-            n_it = 0
-            for it in range(1, self.max_iter + 1):
-                n_it = it
-                logp = _log_gauss(X, params[1], params[2]) + np.log(params[0])
-                lse = _logsumexp(logp)
-                ll = float(lse.mean())
-                R = np.exp(logp - lse[:, None])
-                params = self._m_step(X, R)
-                if abs(ll - ll_old) < self.tol:
-                    converged = True
-                    break
-                ll_old = ll
-            ll = float(self._score(X, *params).mean())
-            if best is None or ll > best[0]:
-                best = (ll, params, converged, n_it)
-        ll, (w, mu, cov), self.converged_, self.n_iter_ = best
-        self.weights_, self.means_, self.covariances_ = w, mu, cov
-        self.lower_bound_ = ll
-        return self
+        inits = _inits(X, self.n_components, self.n_init, self.rng)
+        return self._adopt(_best(_em_batch(X, inits, self.reg, self.tol, self.max_iter)))
 
-    def _score(self, X, w, mu, cov) -> np.ndarray:
-        return _logsumexp(_log_gauss(X, mu, cov) + np.log(w))
+    def _adopt(self, run: _Run) -> GaussianMixtureModel:
+        self.weights_, self.means_, self.covariances_ = run.weights, run.means, run.covariances
+        self.converged_, self.n_iter_ = run.converged, run.n_iter
+        self.lower_bound_ = run.log_likelihood
+        return self
 
     def score_samples(self, X: np.ndarray) -> np.ndarray:
         """Per-sample log density, (n, d) -> (n,)."""
         X = as_array(X, "GMM.score_samples X", ("n", self.means_.shape[1]))
-        return self._score(X, self.weights_, self.means_, self.covariances_)
+        logp = _log_weighted(X, self.weights_, self.means_, self.covariances_)
+        return _segment_lse(logp, np.zeros(1, np.intp), np.zeros(logp.shape[0], np.intp))[0]
 
     def log_likelihood(self, X: np.ndarray) -> float:
         """Mean per-sample log-likelihood (scikit-learn's ``score``)."""
@@ -203,17 +368,26 @@ def select_by_bic(
     rng: np.random.Generator | int = 0,
     n_init: int = 1,
     reg: float = 1e-6,
+    tol: float = 1e-4,
+    max_iter: int = 200,
 ) -> tuple[GaussianMixtureModel, dict[int, float]]:
-    """Fit K = 1..k_max and return the model with the lowest BIC and the whole BIC curve."""
+    """Fit K = 1..k_max (``n_init`` runs each, all in one EM batch) and return the model with
+    the lowest BIC and the whole BIC curve.
+
+    The seeds are drawn K by K in increasing order, so the result equals fitting
+    ``GaussianMixtureModel(K, n_init=n_init, rng=gen)`` for K = 1, 2, ... with one generator.
+    """
     if int(k_max) != k_max or k_max < 1:
         raise ValueError(f"k_max must be an integer >= 1, got {k_max}")
     gen = _rng(rng)
-    n = np.asarray(X).shape[0]
-    k_max = min(int(k_max), n)
-    models, curve = {}, {}
-    for k in range(1, k_max + 1):
-        m = GaussianMixtureModel(k, reg=reg, n_init=n_init, rng=gen).fit(X)
-        models[k] = m
-        curve[k] = m.bic(X)
+    X = as_array(X, "select_by_bic X", ("n", "d"))
+    k_max = min(int(k_max), X.shape[0])
+    proto = {
+        k: GaussianMixtureModel(k, reg, n_init, max_iter, tol, gen) for k in range(1, k_max + 1)
+    }
+    inits = {k: _inits(X, k, n_init, gen) for k in proto}
+    runs = iter(_em_batch(X, [R for k in proto for R in inits[k]], reg, tol, max_iter))
+    models = {k: m._adopt(_best([next(runs) for _ in inits[k]])) for k, m in proto.items()}
+    curve = {k: m.bic(X) for k, m in models.items()}
     best = min(curve, key=lambda k: (curve[k], k))
     return models[best], curve
