@@ -4,7 +4,12 @@ work, in the same run, threads pinned to 1 for all (threadpoolctl). Prints one J
 Workload (paper sized): 10 twist demonstrations of 75-93 samples x 6 channels at 10 Hz with
 tremor and spikes; a 3-D approach demonstration, 50 basis functions, 1000-step rollouts
 (dt = 1 ms, tau = 1 s), six candidates (one ellipsoid obstacle). Times are the best of
-``REPEAT`` runs, in ms.
+``REPEAT`` runs, in ms. The GMM/BIC scan is timed with 1 and ``N_INIT`` initialisations per K
+against scikit-learn's with as many (``n_init``), and the ratio is taken in the same run.
+
+``--scenarios``: instead, the BIC gap to scikit-learn's multi-start on every shipped
+scenario's twist data (what ``learn_twist`` hands to the scan), per K, for 1 and ``N_INIT``
+initialisations (negative: our BIC is lower, i.e. better).
 """
 
 from __future__ import annotations
@@ -34,10 +39,12 @@ from lab.learn import (
     unwrap_angles,
 )
 from lab.learn.dtw import dtw_batch, dtw_batch_numpy, standardise
+from lab.learn.gmm import N_INIT
 from lab.learn.potentials import FIELD_METHODS
 from lab.scenario import Potentials
 
 REPEAT = 5
+GMM_TOL = 1e-4  # select_by_bic's default; scikit-learn's own default is 1e-3
 
 
 def best_ms(fn, repeat: int = REPEAT) -> float:
@@ -90,7 +97,76 @@ def mp_modules():
     )
 
 
+def scenario_twist_data() -> dict[str, np.ndarray]:
+    """The standardised (t, pose) data each shipped scenario's twist scan sees.
+
+    Taken from the real pipeline (``prepare_skill``) by wrapping the scan ``learn_twist`` calls,
+    so it is exactly what a run fits.
+    """
+    import lab.learn.twist as twist_module
+    from lab.pipeline import prepare_skill
+    from lab.scenario import load_scenario
+
+    seen: list[np.ndarray] = []
+    scan = twist_module.select_by_bic
+
+    def spy(Z, **kw):
+        seen.append(np.array(Z))
+        return scan(Z, **kw)
+
+    twist_module.select_by_bic = spy
+    try:
+        out = {}
+        for f in sorted((Path(__file__).resolve().parents[1] / "scenarios").glob("*.yaml")):
+            prepare_skill(load_scenario(f))
+            out[f.stem] = seen[-1]
+        return out
+    finally:
+        twist_module.select_by_bic = scan
+
+
+def scenario_gaps() -> dict[str, object]:
+    """Per scenario and K: our BIC minus scikit-learn's ``n_init = N_INIT`` BIC, and times."""
+    from sklearn.mixture import GaussianMixture
+
+    out: dict[str, object] = {"schema": "screwlab.bench.learn_gaps/1", "unit": "BIC, ms"}
+    with threadpool_limits(1):
+        for name, Z in scenario_twist_data().items():
+            t0 = time.perf_counter()
+            sk = {
+                k: GaussianMixture(
+                    k,
+                    covariance_type="full",
+                    n_init=N_INIT,
+                    tol=GMM_TOL,
+                    reg_covar=1e-6,
+                    random_state=0,
+                )
+                .fit(Z)
+                .bic(Z)
+                for k in range(1, 9)
+            }
+            t_sk = time.perf_counter() - t0
+            row: dict[str, object] = {"n": len(Z), "sklearn_K": min(sk, key=sk.get)}
+            for n_init in (1, N_INIT):
+                t0 = time.perf_counter()
+                model, curve = select_by_bic(Z, 8, rng=0, n_init=n_init)
+                t_ours = time.perf_counter() - t0
+                row[f"{n_init}init"] = {
+                    "K": model.n_components,
+                    "bic_minus_sklearn": {k: round(curve[k] - sk[k], 2) for k in curve},
+                    "ms": round(1e3 * t_ours, 1),
+                    "speedup_vs_sklearn": round(t_sk / t_ours, 1),
+                }
+            row["sklearn_ms"] = round(1e3 * t_sk, 1)
+            out[name] = row
+    return out
+
+
 def main() -> None:
+    if "--scenarios" in sys.argv[1:]:
+        print(json.dumps(scenario_gaps()))
+        return
     out: dict[str, object] = {"schema": "screwlab.bench.learn/1", "unit": "ms", "threads": 1}
     rng = np.random.default_rng(0)
     demos = twist_demos(rng)
@@ -119,25 +195,34 @@ def main() -> None:
         )
         aligned = align_to_reference(cut)
         out["dtw_align_2_iter"] = best_ms(lambda: align_to_reference(cut))
-        # ---- GMM BIC scan
+        # ---- GMM BIC scan: K = 1..8, the same data, tolerance and regulariser for both
         t = np.arange(L) * 0.1
         data = np.concatenate([np.column_stack([t, a]) for a in aligned])
         data = (data - data.mean(0)) / data.std(0)
-        out["gmm_bic_k1_8_1init"] = best_ms(lambda: select_by_bic(data, 8, rng=0), 3)
         from sklearn.mixture import GaussianMixture
 
         def sk_scan(n_init):
             return [
-                GaussianMixture(k, covariance_type="full", n_init=n_init, random_state=0)
+                GaussianMixture(
+                    k,
+                    covariance_type="full",
+                    n_init=n_init,
+                    tol=GMM_TOL,
+                    reg_covar=1e-6,
+                    random_state=0,
+                )
                 .fit(data)
                 .bic(data)
                 for k in range(1, 9)
             ]
 
-        out["ref_sklearn_bic_k1_8_1init"] = best_ms(lambda: sk_scan(1), 3)
-        out["gmm_bic_k1_8_5init"] = best_ms(lambda: select_by_bic(data, 8, rng=0, n_init=5), 2)
-        out["ref_sklearn_bic_k1_8_5init"] = best_ms(lambda: sk_scan(5), 2)
-        model, _ = select_by_bic(data, 8, rng=0)
+        for n_init in (1, N_INIT):
+            ours = best_ms(lambda n_init=n_init: select_by_bic(data, 8, rng=0, n_init=n_init), 3)
+            ref = best_ms(lambda n_init=n_init: sk_scan(n_init), 2)
+            out[f"gmm_bic_k1_8_{n_init}init"] = ours
+            out[f"ref_sklearn_bic_k1_8_{n_init}init"] = ref
+            out[f"gmm_bic_speedup_vs_sklearn_{n_init}init"] = round(ref / ours, 2)
+        model, _ = select_by_bic(data, 8, rng=0, n_init=N_INIT)
         # ---- GMR at 75 queries with covariance
         xq = data[:L, 0]  # the 75 standardised sample times
         out["gmr_75q"] = best_ms(lambda: gmr(model, xq))

@@ -156,9 +156,12 @@ def _em_batch(
     XX = (X[:, :, None] * X[:, None, :]).reshape(X.shape[0], -1)
     for it in range(1, max_iter + 1):
         logp = _log_weighted_moments(X, XX, w, mu, cov)
-        lse = _segment_lse(logp, starts, seg)
-        ll = lse.mean(axis=1)
-        w, mu, cov = _m_step_moments(X, XX, np.exp(logp - lse[seg]), reg)
+        mx = np.maximum.reduceat(logp, starts, axis=0)
+        E = np.exp(logp - mx[seg])
+        total = np.add.reduceat(E, starts, axis=0)
+        ll = (mx + np.log(total)).mean(axis=1)  # the lower bound: mean log density
+        E /= total[seg]  # responsibilities
+        w, mu, cov = _m_step_moments(X, XX, E, reg)
         n_iter[live] = it
         done = np.abs(ll - ll_old[live]) < tol
         ll_old[live] = ll
@@ -223,11 +226,10 @@ def _init_kmeanspp(X: np.ndarray, K: int, rng: np.random.Generator) -> np.ndarra
         lab = np.argmin(sq[None] - 2.0 * centers @ Xs.T + (centers * centers).sum(1)[:, None], 0)
         if step == LLOYD_STEPS:
             break
-        counts = np.bincount(lab, minlength=K)
-        sums = np.zeros_like(centers)
-        np.add.at(sums, lab, Xs)
+        onehot = lab[None, :] == np.arange(K)[:, None]  # (K, n)
+        counts = onehot.sum(axis=1)
         filled = counts > 0  # an emptied cluster keeps its centre
-        centers[filled] = sums[filled] / counts[filled, None]
+        centers[filled] = (onehot @ Xs)[filled] / counts[filled, None]
     R = np.zeros((n, K))
     R[np.arange(n), lab] = 1.0
     return R

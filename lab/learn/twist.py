@@ -33,7 +33,7 @@ import numpy as np
 
 from lab.learn.arrays import as_array
 from lab.learn.dtw import align_to_reference
-from lab.learn.gmm import _rng, select_by_bic
+from lab.learn.gmm import N_INIT, _rng, select_by_bic
 from lab.learn.preprocess import equidistant_delete, remove_spikes, unwrap_angles
 from lab.learn.regression import gmr
 from lab.learner_needs import MIN_DEMO_SAMPLES
@@ -136,7 +136,7 @@ def learn_twist(
     k_max: int = 8,
     rng: np.random.Generator | int = 0,
     dtw_window: int | None = None,
-    n_init: int = 1,
+    n_init: int = N_INIT,
     spike_window: int = 13,
     spike_sigmas: float = 2.5,
     dtw_iter: int = 2,
@@ -149,8 +149,9 @@ def learn_twist(
     demos : list of (n_i, 6) arrays x, y, z (m), alpha, beta, gamma (rad), sampled every dt.
     dt : sample period (s). length : common length L (default: the shortest demonstration).
     k_max : largest K of the BIC scan. rng : Generator or int seed. dtw_window : Sakoe-Chiba
-    window (samples). n_init : GMM initialisations per K. anchor_ends : add, per channel, the
-    straight ramp in t that makes the GMR curve start and end where the aligned demonstrations
+    window (samples). n_init : GMM initialisations per K (the k-bins split, then k-means++
+    seeds from ``rng``). anchor_ends : add, per channel, the straight ramp in t that makes the
+    GMR curve start and end where the aligned demonstrations
     do on average, where that offset exceeds 3 standard errors of their mean. GMR's locally
     linear components carry their slope past the outermost component centres: on
     bolt_m30_nylon the plain GMR curve turns 305.9 deg for demonstrations that all turn
