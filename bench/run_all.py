@@ -14,7 +14,10 @@ times on a shared machine move with its load, so ``load_average`` is reported to
    the recording stage's own share of the recorded run (less noisy on a loaded machine). The
    two reports must agree (timings aside), which checks determinism on the way.
 
-Targets (issue 7): all scenarios under 60 s with recording on this 2-core machine; recording
+``stage_split_s`` sums it up: per stage (demonstrate, learn, ..., record), the mean, min and
+max seconds over the scenarios of the recorded runs and the share of the mean total.
+
+Targets: all scenarios under 60 s with recording on this 2-core machine; recording
 overhead under 25 %.
 """
 
@@ -132,6 +135,24 @@ def _scenario_figures(run: dict[str, Any], pair: dict[str, Any]) -> dict[str, An
     }
 
 
+def stage_split(stages: list[dict[str, float]]) -> dict[str, dict[str, float]]:
+    """Per stage over the scenarios (recorded runs): mean, min, max seconds and share of the
+    mean total, the per-stage split a campaign multiplies."""
+    names = [k for k in stages[0] if k != "total"] if stages else []
+    mean_total = sum(s.get("total", 0.0) for s in stages) / max(len(stages), 1)
+    split = {}
+    for k in names + (["total"] if stages and "total" in stages[0] else []):
+        v = [s.get(k, 0.0) for s in stages]
+        m = sum(v) / len(v)
+        split[k] = {
+            "mean": round(m, 4),
+            "min": round(min(v), 4),
+            "max": round(max(v), 4),
+            "share_of_total": round(m / mean_total, 4) if mean_total > 0 else None,
+        }
+    return split
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
@@ -164,6 +185,7 @@ def main(argv: list[str] | None = None) -> int:
         "target_s": TARGET_TOTAL_S,
         "meets_target": total < TARGET_TOTAL_S,
     }
+    result["stage_split_s"] = stage_split([s["stages_s"] for s in sc])
     record_s = sum(s["recording"]["record_stage_s"] for s in sc)
     result["recording_overhead"] = {
         "with_s": with_s,
