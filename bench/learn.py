@@ -47,8 +47,9 @@ REPEAT = 5
 GMM_TOL = 1e-4  # select_by_bic's default; scikit-learn's own default is 1e-3
 
 
-def best_ms(fn, repeat: int = REPEAT) -> float:
-    fn()
+def best_ms(fn, repeat: int = REPEAT, warm: bool = True) -> float:
+    if warm:
+        fn()
     ts = []
     for _ in range(repeat):
         t0 = time.perf_counter()
@@ -218,7 +219,9 @@ def main() -> None:
 
         for n_init in (1, N_INIT):
             ours = best_ms(lambda n_init=n_init: select_by_bic(data, 8, rng=0, n_init=n_init), 3)
-            ref = best_ms(lambda n_init=n_init: sk_scan(n_init), 2)
+            # once, cold: on this machine one scikit-learn scan takes seconds to minutes
+            # (mostly scipy's solve_triangular), and it has no first-call cost to warm away
+            ref = best_ms(lambda n_init=n_init: sk_scan(n_init), 1, warm=False)
             out[f"gmm_bic_k1_8_{n_init}init"] = ours
             out[f"ref_sklearn_bic_k1_8_{n_init}init"] = ref
             out[f"gmm_bic_speedup_vs_sklearn_{n_init}init"] = round(ref / ours, 2)
