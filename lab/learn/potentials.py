@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lab.learn.arrays import as_array
+from lab.models.superquadric import cube_directions, surface_points
 
 __all__ = [
     "FIELD_METHODS",
@@ -43,6 +44,7 @@ __all__ = [
     "Superquadric",
     "VolumeDynamic",
     "VolumeStatic",
+    "boundary_points",
     "field_parameters",
     "make_field",
 ]
@@ -64,6 +66,15 @@ _EPS = 1e-12
 #: Floor on the isopotential value used inside the volume fields (the state is then already
 #: in collision; the floor only keeps the acceleration finite).
 C_FLOOR = 1e-3
+
+
+#: The point methods see an obstacle as points on its boundary (the paper "extracts the features
+#: of obstacles into points"; the reference implementation of its Table 2 sums the point field
+#: over the boundary): in 3-D the 26 points where the rays through a 3 x 3 lattice on each face of
+#: the bounding box (centres, edge midpoints, corners) cross the surface; in 2-D the 16 points
+#: at equal angles around the curve. Their fields sum, so the gains of Table 2 act per point.
+BOUNDARY_GRID_3D = 3
+BOUNDARY_POINTS_2D = 16
 
 
 def _as_vec(x: object, name: str, dims: tuple[int, ...] = (2, 3)) -> np.ndarray:
@@ -151,6 +162,21 @@ class Superquadric:
             "exponents": self.exponents.tolist(),
             "rotation": self.rotation.tolist(),
         }
+
+
+def boundary_points(shape: Superquadric) -> np.ndarray:
+    """Points on ``shape``'s surface as the point methods see it, (n, d) m in the base frame:
+    26 in 3-D, 16 in 2-D (``BOUNDARY_GRID_3D``, ``BOUNDARY_POINTS_2D``)."""
+    if shape.dim == 3:
+        d = cube_directions(shape.semi_axes, BOUNDARY_GRID_3D)
+        local = surface_points(shape.semi_axes, shape.exponents, d)
+    else:
+        ang = np.linspace(0.0, 2.0 * np.pi, BOUNDARY_POINTS_2D, endpoint=False)
+        d = np.column_stack([np.cos(ang), np.sin(ang), np.zeros_like(ang)])
+        a3 = [*shape.semi_axes.tolist(), 1.0]
+        n3 = [*shape.exponents.tolist(), 1]
+        local = surface_points(a3, n3, d)[:, :2]
+    return shape.center + local @ shape.rotation.T
 
 
 def _sq_kernel(shape: Superquadric, local: bool = False):
@@ -585,7 +611,7 @@ def make_field(
     Parameters
     ----------
     method : one of ``METHODS``; ``"none"`` returns None (and takes ``params=None``).
-    obstacles : superquadrics; point methods use their centres.
+    obstacles : superquadrics; the point methods use the points of :func:`boundary_points`.
     params : every hyperparameter of the method, e.g. ``{"p0": 0.1, "eta": 1.0}``
         (:func:`field_parameters`; the scenario schema holds the paper's values).
     """
@@ -601,5 +627,8 @@ def make_field(
     if not obstacles:
         return None
     cls, volume = _FACTORY[method]
-    terms = [cls(ob if volume else ob.center, **given) for ob in obstacles]
+    if volume:
+        terms = [cls(ob, **given) for ob in obstacles]
+    else:
+        terms = [cls(p, **given) for ob in obstacles for p in boundary_points(ob)]
     return terms[0] if len(terms) == 1 else FieldSum(terms)

@@ -53,14 +53,13 @@ def reference_case():
     return dmp, Y, ob
 
 
-# Table 2 defaults are too weak / too short-ranged for the point methods on this case
-# (p0 = 0.1 m is smaller than the ellipse, lam = 0.2 and gamma = 20 barely bend the path; see
-# test_table2_point_defaults_do_not_avoid_the_reference_ellipse). Scaled values:
+# The point methods see the ellipse as its 16 boundary points (potentials.boundary_points), their
+# fields summed. Table 2's point static already avoids it; lam = 0.2 and gamma = 20 barely bend
+# the path (test_table2_point_dynamic_and_steering_do_not_avoid_the_reference_ellipse). Scaled:
 REFERENCE_PARAMS = {
     **TABLE2,
-    "point_static": {"p0": 0.35, "eta": 10.0},
-    "point_dynamic": {"lam": 5.0, "beta": 2.0},
-    "steering": {"gamma": 100.0, "beta": 1.0},
+    "point_dynamic": {"lam": 0.5, "beta": 2.0},
+    "steering": {"gamma": 40.0, "beta": 3.0},
 }
 
 
@@ -75,20 +74,25 @@ def test_reference_case_all_fields_avoid_and_volume_dynamic_is_closest(reference
         assert c[m].end_error_pct < 0.01
     errs = {m: c[m].error_m for m in METHODS[1:]}
     assert min(errs, key=errs.get) == "volume_dynamic", errs
+    # docs/method.md, reference case: the mean deviations, mm
+    expected_mm = {
+        "point_static": 28.8,
+        "point_dynamic": 38.6,
+        "steering": 38.2,
+        "volume_static": 27.2,
+        "volume_dynamic": 16.8,
+    }
+    for m, mm in expected_mm.items():
+        assert c[m].error_m * 1e3 == pytest.approx(mm, abs=0.1), m
     assert c["none"].error_m == 0.0 and c["none"].max_error_m == 0.0
 
 
-def test_table2_point_defaults_do_not_avoid_the_reference_ellipse(reference_case):
-    """Regression note for DESIGN.md's claim: with Table 2's own values only the two volume
-    fields avoid the ellipse; the point methods need scaled parameters."""
+def test_table2_point_dynamic_and_steering_do_not_avoid_the_reference_ellipse(reference_case):
+    """With Table 2's own values the point static field (on the boundary points) and the two
+    volume fields avoid the ellipse; point dynamic and steering need larger gains."""
     dmp, Y, ob = reference_case
     c = plan_candidates(dmp, Y[0], Y[-1], [ob], TABLE2, dt=0.002)
-    assert {m for m in METHODS if c[m].collided} == {
-        "none",
-        "point_static",
-        "point_dynamic",
-        "steering",
-    }
+    assert {m for m in METHODS if c[m].collided} == {"none", "point_dynamic", "steering"}
 
 
 def test_candidates_in_3d_with_rotated_obstacle_and_bad_params(approach_demo):

@@ -16,6 +16,7 @@ from lab.learn.potentials import (
     VolumeDynamic,
     VolumeStatic,
     _sq_kernel,
+    boundary_points,
     field_parameters,
     make_field,
 )
@@ -196,18 +197,30 @@ def test_field_sum_adds_terms_and_reports_min_C():
     )
 
 
+@pytest.mark.parametrize("name", ["ellipsoid3d", "rot_superquadric3d", "ellipse2d", "rot_box2d"])
+def test_point_methods_see_points_on_the_obstacle_boundary(name):
+    sq = SHAPES[name]
+    pts = boundary_points(sq)
+    assert pts.shape == ((26, 3) if sq.dim == 3 else (16, 2))
+    np.testing.assert_allclose(sq.C(pts), 0.0, atol=1e-9)  # on the surface
+    np.testing.assert_allclose(pts.mean(axis=0), sq.center, atol=1e-9)  # all around it
+    terms = make_field("point_static", [sq], TABLE2["point_static"]).terms
+    np.testing.assert_array_equal(np.array([t.o for t in terms]), pts)
+
+
 def test_make_field_names_and_errors():
     sq = SHAPES["ellipsoid3d"]
     assert make_field("none", [sq], None) is None
     kinds = {m: type(make_field(m, [sq], TABLE2[m])).__name__ for m in FIELD_METHODS}
     assert kinds == {
-        "point_static": "PointStatic",
-        "point_dynamic": "PointDynamic",
-        "steering": "Steering",
+        "point_static": "FieldSum",  # one point term per boundary point
+        "point_dynamic": "FieldSum",
+        "steering": "FieldSum",
         "volume_static": "VolumeStatic",
         "volume_dynamic": "VolumeDynamic",
     }
-    assert make_field("point_static", [sq], {"p0": 0.3, "eta": 2.0}).p0 == 0.3
+    ps = make_field("point_static", [sq], {"p0": 0.3, "eta": 2.0})
+    assert len(ps.terms) == 26 and {t.p0 for t in ps.terms} == {0.3}
     assert make_field("volume_dynamic", [sq], TABLE2["volume_dynamic"]).eta == 0.5
     assert {m: field_parameters(m) for m in FIELD_METHODS} == {
         m: tuple(p) for m, p in TABLE2.items()
