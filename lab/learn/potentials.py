@@ -587,6 +587,108 @@ class FieldSum(Coupling):
         return float(sum(t.potential(y, v) for t in self.terms))
 
 
+class PointSetSum(FieldSum):
+    """The sum of one point term over many points (an obstacle's boundary points), with one
+    vectorised kernel: the same field as :class:`FieldSum` of the terms, at a fraction of the
+    cost of calling one closure per point in the DMP's hot loop."""
+
+    def __init__(self, terms: Sequence[Coupling]) -> None:
+        super().__init__(terms)
+        kinds = {type(t) for t in self.terms}
+        if len(kinds) != 1 or not kinds <= {PointStatic, PointDynamic, Steering}:
+            raise ValueError("PointSetSum sums terms of one point class")
+        self.cls = kinds.pop()
+        self.points = np.array([[*t.o.tolist(), 0.0][:3] for t in self.terms])
+        first = self.terms[0]
+        names = field_parameters_of(self.cls)
+        if any(getattr(t, n) != getattr(first, n) for t in self.terms for n in names):
+            raise ValueError("PointSetSum terms must share their parameters")
+        self.params = {n: getattr(first, n) for n in names}
+
+    def kernel(self, local: bool = False) -> Kernel:
+        if local:
+            raise ValueError("PointSetSum has no local frame")
+        pts = [tuple(p) for p in self.points.tolist()]
+        inf = math.inf
+        if self.cls is PointStatic:
+            p0sq, ip0, eta = self.params["p0"] ** 2, 1.0 / self.params["p0"], self.params["eta"]
+            # No point is within p0 when the centre of the points is farther than p0 + spread.
+            c = self.points.mean(axis=0)
+            reach_sq = (
+                self.params["p0"] + float(np.linalg.norm(self.points - c, axis=1).max())
+            ) ** 2
+            c0, c1, c2 = c.tolist()
+
+            def k(y0, y1, y2, v0, v1, v2):
+                if (y0 - c0) ** 2 + (y1 - c1) ** 2 + (y2 - c2) ** 2 >= reach_sq:
+                    return 0.0, 0.0, 0.0, inf
+                a0 = a1 = a2 = 0.0
+                for o0, o1, o2 in pts:
+                    d0, d1, d2 = y0 - o0, y1 - o1, y2 - o2
+                    p2 = d0 * d0 + d1 * d1 + d2 * d2
+                    if p2 >= p0sq:
+                        continue
+                    p = math.sqrt(p2) if p2 > 1e-18 else 1e-9
+                    s = eta * (1.0 / p - ip0) / (p * p * p)
+                    a0 += s * d0
+                    a1 += s * d1
+                    a2 += s * d2
+                return a0, a1, a2, inf
+
+        elif self.cls is PointDynamic:
+            lam, beta = self.params["lam"], self.params["beta"]
+            bm1 = beta - 1.0
+
+            def k(y0, y1, y2, v0, v1, v2):
+                vn = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+                if vn < _EPS:
+                    return 0.0, 0.0, 0.0, inf
+                a0 = a1 = a2 = 0.0
+                for o0, o1, o2 in pts:
+                    d0, d1, d2 = y0 - o0, y1 - o1, y2 - o2
+                    p = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+                    if p < _EPS:
+                        continue
+                    cos = (v0 * d0 + v1 * d1 + v2 * d2) / (vn * p)
+                    if cos >= 0.0:
+                        continue
+                    pref = lam * (-cos) ** bm1 * vn / p
+                    a = pref * beta / (vn * p)
+                    b = -pref * (beta + 1.0) * cos / (p * p)
+                    a0 += a * v0 + b * d0
+                    a1 += a * v1 + b * d1
+                    a2 += a * v2 + b * d2
+                return a0, a1, a2, inf
+
+        else:
+            gamma, beta, half_pi = self.params["gamma"], self.params["beta"], 0.5 * math.pi
+
+            def k(y0, y1, y2, v0, v1, v2):
+                r0 = r1 = r2 = 0.0  # the sum of s * (o - y) x v; the term is (that) x v
+                for o0, o1, o2 in pts:
+                    d0, d1, d2 = o0 - y0, o1 - y1, o2 - y2
+                    c0, c1, c2 = d1 * v2 - d2 * v1, d2 * v0 - d0 * v2, d0 * v1 - d1 * v0
+                    rn = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
+                    dot = d0 * v0 + d1 * v1 + d2 * v2
+                    if rn < _EPS or dot <= 0.0:
+                        continue
+                    ang = math.atan2(rn, dot)
+                    if ang >= half_pi:
+                        continue
+                    s = gamma * ang * math.exp(-beta * ang) / rn
+                    r0 += s * c0
+                    r1 += s * c1
+                    r2 += s * c2
+                return r1 * v2 - r2 * v1, r2 * v0 - r0 * v2, r0 * v1 - r1 * v0, inf
+
+        return k
+
+
+def field_parameters_of(cls: type) -> tuple[str, ...]:
+    """The hyperparameter names of a term class (its keyword arguments after the first)."""
+    return tuple(inspect.signature(cls).parameters)[1:]
+
+
 _FACTORY: dict[str, tuple[type, bool]] = {
     "point_static": (PointStatic, False),
     "point_dynamic": (PointDynamic, False),
@@ -631,4 +733,5 @@ def make_field(
         terms = [cls(ob, **given) for ob in obstacles]
     else:
         terms = [cls(p, **given) for ob in obstacles for p in boundary_points(ob)]
+        return PointSetSum(terms)
     return terms[0] if len(terms) == 1 else FieldSum(terms)

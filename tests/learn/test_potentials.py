@@ -208,14 +208,30 @@ def test_point_methods_see_points_on_the_obstacle_boundary(name):
     np.testing.assert_array_equal(np.array([t.o for t in terms]), pts)
 
 
+@pytest.mark.parametrize("method", ["point_static", "point_dynamic", "steering"])
+@pytest.mark.parametrize("name", ["rot_superquadric3d", "rot_box2d"])
+def test_point_set_kernel_equals_the_sum_of_its_terms(method, name):
+    sq = SHAPES[name]
+    params = {**TABLE2[method], **({"p0": 0.4} if method == "point_static" else {})}
+    field = make_field(method, [sq], params)
+    plain = FieldSum(field.terms)
+    rng = np.random.default_rng(3)
+    d = sq.dim
+    for _ in range(40):
+        y = sq.center + rng.uniform(-0.6, 0.6, d)
+        v = rng.normal(size=d)
+        np.testing.assert_allclose(field.phi(y, v), plain.phi(y, v), rtol=1e-9, atol=1e-12)
+    assert np.any(field.phi(sq.center + 0.35, np.full(d, -1.0)) != 0.0)
+
+
 def test_make_field_names_and_errors():
     sq = SHAPES["ellipsoid3d"]
     assert make_field("none", [sq], None) is None
     kinds = {m: type(make_field(m, [sq], TABLE2[m])).__name__ for m in FIELD_METHODS}
     assert kinds == {
-        "point_static": "FieldSum",  # one point term per boundary point
-        "point_dynamic": "FieldSum",
-        "steering": "FieldSum",
+        "point_static": "PointSetSum",  # one point term per boundary point
+        "point_dynamic": "PointSetSum",
+        "steering": "PointSetSum",
         "volume_static": "VolumeStatic",
         "volume_dynamic": "VolumeDynamic",
     }
