@@ -45,7 +45,7 @@ from lab.learn import (
     poses_to_matrices,
     transfer_rigid,
 )
-from lab.learn.demos import approach_demo, superquadrics
+from lab.learn.demos import approach_demo, tool_column_obstacles
 from lab.rng import run_rngs
 from lab.scenario import Scenario
 from lab.sim.client import PhysicsError, physics_client
@@ -241,7 +241,8 @@ def _plan(scenario: Scenario, skill: PreparedSkill) -> Plan:
     cfg = scenario.learner
     T_start, T_pre = scenario.T_base_start(), scenario.T_base_pregrasp()
     grow = cfg.obstacle_inflation_m
-    shapes = superquadrics(scenario, grow_m=grow)
+    grown = tool_column_obstacles(scenario, T_start[:3, 3], T_pre[:3, 3])
+    shapes = [g.shape for g in grown]
     candidates = plan_candidates(
         skill.dmp, T_start[:3, 3], T_pre[:3, 3], shapes, cfg.potentials.as_dicts(), cfg.dmp.dt
     )

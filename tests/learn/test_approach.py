@@ -8,6 +8,7 @@ import pytest
 from lab.learn.approach import end_error_pct, plan_candidates
 from lab.learn.dmp import DMP
 from lab.learn.potentials import METHODS, Superquadric
+from lab.paths import SCENARIO_DIR
 from lab.scenario import Potentials
 
 #: The paper's Table 2 (the scenario schema's defaults).
@@ -117,3 +118,72 @@ def test_candidates_in_3d_with_rotated_obstacle_and_bad_params(approach_demo):
     without = {m: p for m, p in TABLE2.items() if m != "steering"}
     with pytest.raises(ValueError, match=r"got \['point_dynamic', 'point_static', 'volume"):
         plan_candidates(dmp, Y[0], Y[-1], [ob], without, dt=0.002)
+
+
+def test_the_tool_column_matches_the_robot_model():
+    """Everything the TCP pose alone places (links 6, 7 and the gripper, tool down) lies in the
+    column the planner grows obstacles by: along the tool axis and within the inflation."""
+    from lab.check.collision_model import RobotCollisionModel
+    from lab.learn.demos import TOOL_COLUMN_ABOVE_M, TOOL_COLUMN_BELOW_M
+    from lab.scenario import Learner
+
+    model = RobotCollisionModel()
+    radius = Learner().obstacle_inflation_m
+    for q in np.radians([[0, 30, 0, -90, 0, 60, 0], [20, 50, -30, -70, 40, -60, 80]]):
+        poses = model.body_poses(q[None])[0]
+        Ti = np.linalg.inv(model.tcp_pose(q[None])[0])
+        for b in np.flatnonzero(model.n_moving >= 6):
+            seg = model.segments(poses[None])[0, b] @ Ti[:3, :3].T + Ti[:3, 3]
+            r = model.seg_radius[b]
+            # TCP frame: +z along the tool (down), so "above the TCP" is -z.
+            assert -seg[:, 2].min() + r <= TOOL_COLUMN_ABOVE_M + 1e-9, model.body_names[b]
+            assert seg[:, 2].max() <= TOOL_COLUMN_BELOW_M + 1e-9, model.body_names[b]
+            # The capsule bounds are loose (the gripper's corners are 78 mm off the axis).
+            assert np.hypot(seg[:, 0], seg[:, 1]).max() <= radius, model.body_names[b]
+
+
+def _one_obstacle(faucet, **kw):
+    data = faucet.model_dump(mode="json")
+    data["obstacles"] = [{**data["obstacles"][0], **kw}]
+    return type(faucet).model_validate(data)
+
+
+def test_column_obstacle_holds_every_tcp_whose_column_touches_the_obstacle():
+    from lab.learn.demos import TOOL_COLUMN_ABOVE_M, tool_column_obstacles
+    from lab.models.superquadric import cube_directions, surface_points
+    from lab.scenario import load_scenario
+
+    sc = load_scenario(SCENARIO_DIR / "faucet_obstacle.yaml")
+    start, goal = sc.T_base_start()[:3, 3], sc.T_base_pregrasp()[:3, 3]
+    for kw in ({}, {"shape": "superquadric", "exponents": [4, 4, 4], "rpy_deg": [0, 0, 70]}):
+        s2 = _one_obstacle(sc, **kw)
+        (grown,) = tool_column_obstacles(s2, start, goal)
+        assert grown.column_m == TOOL_COLUMN_ABOVE_M  # the start and goal stay outside
+        assert grown.shape.C(start) > 0 and grown.shape.C(goal) > 0
+        o = s2.obstacles[0]
+        a = np.asarray(o.semi_axes_m)
+        pts = surface_points(a, o.exponents, cube_directions(a, 7)) @ o.matrix()[:3, :3].T
+        pts = pts + o.position_m
+        # A TCP right under any surface point, the wrist touching it, is inside.
+        for h in (0.0, 0.1, 0.2, TOOL_COLUMN_ABOVE_M - 1e-3):
+            assert np.all(grown.shape.C(pts - [0.0, 0.0, h]) < 0.0), h
+        # So is a TCP beside it within the tool's radius.
+        side = pts.copy()
+        side[:, :2] += (
+            0.05
+            * (pts[:, :2] - o.position_m[:2])
+            / np.maximum(np.linalg.norm(pts[:, :2] - o.position_m[:2], axis=1, keepdims=True), 1e-9)
+        )
+        assert np.all(grown.shape.C(side) < 0.0)
+
+
+def test_a_column_that_would_swallow_the_goal_is_shortened():
+    from lab.learn.demos import TOOL_COLUMN_ABOVE_M, tool_column_obstacles
+    from lab.scenario import load_scenario
+
+    sc = load_scenario(SCENARIO_DIR / "faucet_obstacle.yaml")
+    start, goal = sc.T_base_start()[:3, 3], sc.T_base_pregrasp()[:3, 3]
+    above_goal = [float(goal[0]), float(goal[1]), float(goal[2]) + 0.3]
+    (grown,) = tool_column_obstacles(_one_obstacle(sc, position_m=above_goal), start, goal)
+    assert grown.column_m < TOOL_COLUMN_ABOVE_M
+    assert grown.shape.C(goal) > 0.0
