@@ -29,7 +29,7 @@ from lab.check.clearance import (
 )
 from lab.check.collision_model import Body, Primitive, RobotCollisionModel
 from lab.check.limits import JointLimits, check_limits
-from lab.check.path_ik import solve_paths
+from lab.check.path_ik import ObstacleAvoidance, solve_paths
 from lab.check.scene import build_scene
 from lab.models.robot import robot_description
 
@@ -355,6 +355,7 @@ def _check_branch(
         ik=ctx.ik,
         tol_m=checks.ik_tolerance_m,
         tol_rad=IK_ORIENTATION_TOL_RAD,
+        avoid=ObstacleAvoidance.from_scene(ctx.scene),
     )
     margin_rad = math.radians(checks.joint_margin_deg)
     out: dict[str, CandidateCheck] = {}

@@ -426,6 +426,23 @@ class RobotCollisionModel:
         self._arm_steps = steps
         self._tail = (R_acc, t_acc)
 
+    def joint_axes(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Axes (n, 7, 3) and a point on each (n, 7, 3) of the arm joints, base frame: the
+        columns of any link point's Jacobian are ``axis x (point - origin)``."""
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        n = q.shape[0]
+        R = np.broadcast_to(np.eye(3), (n, 3, 3))
+        p = np.zeros((n, 3))
+        Z = np.empty((n, 7, 3))
+        P = np.empty((n, 7, 3))
+        s, c = np.sin(q)[:, :, None, None], 1.0 - np.cos(q)[:, :, None, None]
+        for i, (R_pj, t_pj, RK, RK2, axis) in enumerate(self._arm_steps):
+            p = p + R @ t_pj
+            R = R @ (R_pj + s[:, i] * RK + c[:, i] * RK2)
+            Z[:, i] = R @ axis
+            P[:, i] = p
+        return Z, P
+
     def tcp_pose(self, q: np.ndarray) -> np.ndarray:
         """``T_base_tcp``: q (n, 7) rad -> (n, 4, 4)."""
         T, _ = self.tcp_jacobian(q)

@@ -7,19 +7,28 @@ previous waypoint's answer (so neighbours stay on one branch; a minimum-norm ste
 in the null space), then all waypoints are polished together in one batch. The PyBullet IK is
 kept as the fallback for a waypoint the local solver cannot reach (and seeds the first waypoint
 when no start configuration is given), so a branch change shows up as a jump the checker names.
+
+Redundancy resolution: the iiwa has one degree of freedom more than the TCP task. The predictor
+spends it, in the task's null space (so the TCP path is untouched), on two objectives: keep the
+joints off their limits, and, given an :class:`ObstacleAvoidance`, keep the upper arm (links
+2-5, which the elbow's self-motion moves; the wrist and the tool are fixed by the TCP pose) away
+from the obstacles: each body within ``influence_m`` of an obstacle (FCL distance and nearest
+points) is pushed along the separating direction through its point Jacobian's transpose.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol
 
+import fcl
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from lab.check.clearance import segment_distance
 from lab.check.collision_model import RobotCollisionModel
 
-__all__ = ["PathIK", "orientation_log", "solve_paths"]
+__all__ = ["ObstacleAvoidance", "PathIK", "orientation_log", "solve_paths"]
 
 #: Damping of the least-squares step (rad-equivalent); negligible away from singularities.
 DAMPING = 1e-3
@@ -31,6 +40,13 @@ LIMIT_GAIN = 0.1
 LIMIT_BAND_RAD = np.radians(15.0)
 #: TCP motion between waypoints (m) at and above which the null-space push acts in full.
 NULL_PUSH_STEP_M = 1e-3
+#: Obstacle avoidance in the null space: distance below which a body is pushed (m), the push's
+#: gain (rad per m of intrusion, per waypoint) and its largest joint step per waypoint (rad).
+AVOID_INFLUENCE_M = 0.10
+AVOID_GAIN = 1.0
+AVOID_MAX_STEP_RAD = 0.03
+#: The bodies the elbow's self-motion moves: those moved by A1..A2 up to A1..A5.
+AVOID_MOVING_JOINTS = (2, 3, 4, 5)
 #: Newton iterations for the first waypoint (it may start far from a given q_start).
 FIRST_ITERATIONS = 30
 #: Batch polishing iterations after the predictor pass.
@@ -50,6 +66,91 @@ class IKLike(Protocol):
         seed: np.ndarray | None = None,
         tol_m: float = 1e-4,
     ) -> object: ...
+
+
+@dataclass(eq=False)
+class ObstacleAvoidance:
+    """The obstacles the null-space objective keeps the upper arm away from.
+
+    ``obstacles``: posed FCL objects (e.g. the ``"obstacle"`` bodies of
+    :class:`lab.check.scene.Scene`). ``pushes`` counts the waypoints where the push acted, per
+    path, after :func:`solve_paths` (the report's "what was used").
+    """
+
+    obstacles: list[fcl.CollisionObject]
+    #: Bounding capsules of the obstacles, endpoints (O, 2, 3) m and radii (O,) m: only pairs
+    #: whose capsules come within ``influence_m`` are measured with FCL.
+    segments: np.ndarray
+    radii: np.ndarray
+    influence_m: float = AVOID_INFLUENCE_M
+    pushes: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+
+    @classmethod
+    def from_scene(cls, scene: object) -> ObstacleAvoidance:
+        objs = scene.fcl_objects()  # type: ignore[attr-defined]
+        keep = np.array([k == "obstacle" for k in scene.kinds], dtype=bool)  # type: ignore[attr-defined]
+        seg, rad = scene.segments()  # type: ignore[attr-defined]
+        return cls(
+            [o for o, k in zip(objs, keep, strict=True) if k],
+            seg[keep] if len(keep) else np.zeros((0, 2, 3)),
+            rad[keep] if len(keep) else np.zeros(0),
+        )
+
+
+class _Avoider:
+    """FCL distances from the upper-arm bodies to the obstacles, and the null-space push."""
+
+    def __init__(self, model: RobotCollisionModel, avoid: ObstacleAvoidance, K: int) -> None:
+        self.model, self.avoid = model, avoid
+        self.bodies = np.flatnonzero(np.isin(model.n_moving, AVOID_MOVING_JOINTS))
+        self.robot = model.fcl_objects()
+        self.request = fcl.DistanceRequest(enable_nearest_points=True)
+        avoid.pushes = np.zeros(K, dtype=int)
+
+    def push(self, q: np.ndarray) -> np.ndarray:
+        """(K, 7) joint motion away from the obstacles (zero where nothing is near)."""
+        out = np.zeros_like(q)
+        if not self.avoid.obstacles or len(self.bodies) == 0:
+            return out
+        full = self.model.body_poses(q)
+        poses = full[:, self.bodies]  # (K, b, 4, 4)
+        infl = self.avoid.influence_m
+        segs = self.model.segments(full)[:, self.bodies]  # (K, b, 2, 3)
+        ob = self.avoid.segments
+        lower = segment_distance(
+            segs[:, :, None, 0], segs[:, :, None, 1], ob[None, None, :, 0], ob[None, None, :, 1]
+        ) - (self.model.seg_radius[self.bodies][None, :, None] + self.avoid.radii[None, None])
+        near = lower < infl  # (K, b, O)
+        if not near.any():
+            return out
+        Z, origins = self.model.joint_axes(q)
+        for k in np.flatnonzero(near.any(axis=(1, 2))):
+            g = np.zeros(7)
+            for j, b in enumerate(self.bodies):
+                if not near[k, j].any():
+                    continue
+                T = poses[k, j]
+                rob = self.robot[b]
+                rob.setTransform(fcl.Transform(T[:3, :3], T[:3, 3]))
+                for i in np.flatnonzero(near[k, j]):
+                    obs = self.avoid.obstacles[i]
+                    res = fcl.DistanceResult()
+                    d = fcl.distance(rob, obs, self.request, res)
+                    if d >= infl:
+                        continue
+                    p_rob, p_obs = (np.asarray(x, dtype=float) for x in res.nearest_points)
+                    sep = p_rob - p_obs
+                    if d <= 1e-6 or np.linalg.norm(sep) < 1e-9:  # touching: push off the centre
+                        sep = T[:3, 3] - np.asarray(obs.getTranslation(), dtype=float)
+                    n = sep / max(float(np.linalg.norm(sep)), 1e-12)
+                    m = int(self.model.n_moving[b])
+                    cols = np.cross(Z[k, :m], p_rob - origins[k, :m])  # (m, 3) point Jacobian
+                    g[:m] += AVOID_GAIN * (infl - max(d, 0.0)) * (cols @ n)
+            big = float(np.abs(g).max())
+            if big > 0.0:
+                out[k] = g * min(1.0, AVOID_MAX_STEP_RAD / big)
+                self.avoid.pushes[k] += 1
+        return out
 
 
 @dataclass(frozen=True)
@@ -138,6 +239,7 @@ def solve_paths(
     tol_m: float = 1e-4,
     tol_rad: float = 1e-3,
     max_fallbacks: int = 5,
+    avoid: ObstacleAvoidance | None = None,
 ) -> PathIK:
     """IK along K TCP paths at once, warm-started waypoint to waypoint.
 
@@ -150,6 +252,8 @@ def solve_paths(
     ik : PyBullet IK service used as fallback where the local solver misses ``tol_m`` /
         ``tol_rad`` (at most ``max_fallbacks`` waypoints a path, each seeded with the previous
         waypoint's answer); ``None`` disables the fallback.
+    avoid : obstacles the upper arm is pushed away from in the null space (module docstring);
+        ``None``: only the joint-limit objective.
     """
     P = np.asarray(positions, dtype=float)
     Rt = np.asarray(rotations, dtype=float)
@@ -161,6 +265,7 @@ def solve_paths(
     Q[:, 0] = q
     mid = 0.5 * (model.lower + model.upper)
     half = 0.5 * (model.upper - model.lower)
+    avoider = _Avoider(model, avoid, K) if avoid is not None else None
     for i in range(1, W):  # predictor: one Newton step from the previous waypoint's answer
         e, J = _errors(model, q, P[:, i], Rt[:, i])
         # Redundancy: inside LIMIT_BAND_RAD of a limit, move away from it in the null space
@@ -170,7 +275,10 @@ def solve_paths(
         # it fades out, so the arm does not creep in the null space while the tool is at rest.
         moved = np.linalg.norm(P[:, i] - P[:, i - 1], axis=1) / NULL_PUSH_STEP_M
         fade = np.minimum(1.0, moved)[:, None]
-        q = q + _step(J, e, -LIMIT_GAIN * fade * np.sign(q - mid) * excess)
+        null = -LIMIT_GAIN * fade * np.sign(q - mid) * excess
+        if avoider is not None:
+            null = null + fade * avoider.push(q)
+        q = q + _step(J, e, null)
         Q[:, i] = q
     flat = _newton(
         model, Q.reshape(K * W, 7), P.reshape(-1, 3), Rt.reshape(-1, 3, 3), POLISH_ITERATIONS
