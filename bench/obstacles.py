@@ -42,12 +42,14 @@ PLACEMENT_TRIES = 200
 
 
 def bolt_scenarios() -> list[Path]:
-    """The shipped bolt scenarios that are expected to pass (file name order); one that must
-    fail (e.g. the weak grip that slips) would fail with any obstacle and says nothing here."""
+    """The shipped bolt scenarios without obstacles that are expected to pass (file name order).
+    One that must fail (the weak grip that slips) would fail with any obstacle and says nothing
+    here; those shipped with obstacles are variants of these (the campaign's obstacle would
+    come on top)."""
     out = []
     for p in sorted(SCENARIO_DIR.glob("*.yaml")):
         sc = load_scenario(p)
-        if sc.object.kind == "bolt" and sc.expect.passed is not False:
+        if sc.object.kind == "bolt" and sc.expect.passed is not False and not sc.obstacles:
             out.append(p)
     return out
 

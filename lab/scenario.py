@@ -510,11 +510,11 @@ class Learner(_Model):
     twist: TwistSettings = Field(TwistSettings(), description="The twist learner.")
     obstacle_inflation_m: Real(0.0, 0.3) = Field(
         0.10,
-        description="The potential fields act on the TCP point only, while the tool sweeps "
-        "around it (the gripper body's lower corners are 78 mm from the TCP, the open fingers "
-        "52 mm): the planner grows every obstacle's semi-axes by this much, m, in [0, 0.3] "
-        "(tool envelope + the 10 mm clearance margin + 12 mm slack). FCL then checks the real "
-        "shapes.",
+        description="Radius of the tool column about the tool axis, m, in [0, 0.3]: the "
+        "potential fields steer the TCP point, so the planner grows every obstacle sideways by "
+        "this much and down by the column's height to the wrist (docs/method.md, obstacle "
+        "inflation; the gripper body's corners are 78 mm off the axis, links 6 and 7 60 mm, "
+        "plus the 10 mm clearance margin and 12 mm slack). FCL then checks the real shapes.",
     )
 
 
