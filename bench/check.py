@@ -2,12 +2,13 @@
 
 The six candidates are planned by ``lab.learn.plan_candidates`` from a DMP fitted on a
 minimum-jerk demonstration (start -> teaching pre-grasp), around the obstacles grown as the
-pipeline grows them (``learner.obstacle_inflation_m``; ``--no-inflation`` for the bare ones),
-then checked at
-``--waypoints`` waypoints each: warm-started IK, joint limits and speeds, certified FCL
-clearance, self-collision. ``cold_s`` includes building the robot model, the self-collision
-pair list and the scene; ``warm_s`` is the median of ``--repeats`` further calls. BLAS threads
-are pinned to one (DESIGN.md section 6: thread counts change timings on 2 cores).
+pipeline grows them (the tool column, ``learner.obstacle_inflation_m`` wide; ``--no-inflation``
+for the bare ones), then checked at ``--waypoints`` waypoints each: warm-started IK with the
+null-space objectives (joint limits; the upper arm's FCL distances to the obstacles), joint
+limits and speeds, certified FCL clearance, self-collision. ``cold_s`` includes building the
+robot model, the self-collision pair list and the scene; ``warm_s`` is the median of
+``--repeats`` further calls. BLAS threads are pinned to one (DESIGN.md section 6: thread counts
+change timings on 2 cores).
 
     .venv/bin/python bench/check.py [scenario.yaml] [--waypoints 200] [--repeats 5]
 """
@@ -26,7 +27,7 @@ from scipy.spatial.transform import Rotation
 from threadpoolctl import threadpool_limits
 
 from lab.learn.approach import plan_candidates
-from lab.learn.demos import superquadrics
+from lab.learn.demos import superquadrics, tool_column_obstacles
 from lab.learn.dmp import DMP
 from lab.paths import SCENARIO_DIR
 from lab.scenario import Scenario, load_scenario
@@ -42,7 +43,10 @@ def _candidates(sc: Scenario, inflation_m: float) -> dict:
     cfg = sc.learner.dmp
     dmp = DMP(n_basis=cfg.n_basis, K=cfg.K, alpha_x=cfg.alpha_x, form=cfg.form)
     dmp.fit(t, T0[:3, 3] + mj[:, None] * (taught - T0[:3, 3]))
-    obstacles = superquadrics(sc, grow_m=inflation_m)
+    if inflation_m > 0:  # the pipeline's view: the tool column's configuration-space obstacles
+        obstacles = [g.shape for g in tool_column_obstacles(sc, T0[:3, 3], Tg[:3, 3])]
+    else:
+        obstacles = superquadrics(sc)
     return plan_candidates(
         dmp, T0[:3, 3], Tg[:3, 3], obstacles, sc.learner.potentials.as_dicts(), cfg.dt
     )
