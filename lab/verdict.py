@@ -16,6 +16,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
+from lab.check.limits import LIMIT_TOLERANCE, at_limit, over_limit
 from lab.measurements import ExecutionFigures
 from lab.models.robot import robot_description
 from lab.scenario import Scenario
@@ -23,9 +24,11 @@ from lab.scenario import Scenario
 if TYPE_CHECKING:
     from lab.check import CandidateCheck, Selection
 
-#: A force-limited drive at ≥ this fraction of its data-sheet torque counts as saturated: the
-#: motors are capped at the data sheet, so saturation is how "over the limit" shows in physics.
-TORQUE_SATURATION = 0.99
+# Every comparison with a joint limit (position, speed, torque) allows the one stated
+# tolerance, ``lab.check.limits.LIMIT_TOLERANCE`` (a share of the limit): a figure exactly at
+# its limit is at it, not past it. A force-limited drive within that tolerance of its
+# data-sheet torque counts as saturated: the motors are capped at the data sheet, so
+# saturation is how "over the limit" shows in physics.
 #: The grip counts as reached at this fraction of the commanded pad force.
 GRIP_FORCE_FRACTION = 0.9
 
@@ -127,18 +130,25 @@ def judge_plan(
 
 def _joint_failures(f: ExecutionFigures) -> list[str]:
     out: list[str] = []
+    tol = f"{LIMIT_TOLERANCE:.1%} tolerance"
     for i, name in enumerate(robot_description().axis_names):
         lo, hi = f.joint_lower_deg[i], f.joint_upper_deg[i]
-        if not (f.joint_min_deg[i] >= lo and f.joint_max_deg[i] <= hi):
+        jmin, jmax = f.joint_min_deg[i], f.joint_max_deg[i]
+        if not (
+            math.isfinite(jmin)
+            and math.isfinite(jmax)
+            and jmin >= lo - LIMIT_TOLERANCE * abs(lo)
+            and jmax <= hi + LIMIT_TOLERANCE * abs(hi)
+        ):
             out.append(
-                f"{name} reached [{f.joint_min_deg[i]:.1f}, {f.joint_max_deg[i]:.1f}] deg, "
-                f"outside its [{lo:.1f}, {hi:.1f}] deg range"
+                f"{name} reached [{jmin:.1f}, {jmax:.1f}] deg, "
+                f"outside its [{lo:.1f}, {hi:.1f}] deg range ({tol})"
             )
         v, vmax = f.peak_joint_speed_deg_s[i], f.max_joint_speed_deg_s[i]
-        if not v <= vmax:
-            out.append(f"{name} speed {v:.1f} deg/s > {vmax:.1f} deg/s data-sheet limit")
+        if not (math.isfinite(v) and not over_limit(v, vmax)):
+            out.append(f"{name} speed {v:.1f} deg/s > {vmax:.1f} deg/s data-sheet limit ({tol})")
         tau, tmax = f.peak_joint_torque_nm[i], f.max_joint_torque_nm[i]
-        if not (math.isfinite(tau) and tau < TORQUE_SATURATION * tmax):
+        if not (math.isfinite(tau) and not at_limit(tau, tmax)):
             out.append(
                 f"{name} torque {tau:.1f} Nm at its {tmax:.1f} Nm data-sheet limit (saturated)"
             )

@@ -194,3 +194,24 @@ def test_the_plain_path_must_do_what_is_stated(faucet: Scenario, expected: bool)
 def test_unstated_plan_expectations_are_not_judged(faucet: Scenario) -> None:
     sc = _expecting(faucet, plain_dmp_collides=None, selected_method=None)
     assert judge_plan(sc, *_plan("steering", plain_free=True)) == []
+
+
+@pytest.mark.parametrize(
+    ("changes", "passes"),
+    [
+        (with_joint("peak_joint_speed_deg_s", 6, 180.0), True),  # at the limit, not past it
+        (with_joint("peak_joint_speed_deg_s", 6, 180.0 * 1.004), True),
+        (with_joint("peak_joint_speed_deg_s", 6, 180.0 * 1.006), False),
+        (with_joint("joint_max_deg", 6, 175.0), True),
+        (with_joint("joint_max_deg", 6, 175.0 * 1.006), False),
+        (with_joint("joint_min_deg", 0, -170.0 * 1.004), True),
+        (with_joint("peak_joint_torque_nm", 5, 40.0 * 0.996), False),  # within 0.5 %: saturated
+        (with_joint("peak_joint_torque_nm", 5, 40.0 * 0.99), True),
+    ],
+)
+def test_limits_compare_with_the_stated_tolerance(
+    faucet: Scenario, changes: dict[str, tuple[float, ...]], passes: bool
+) -> None:
+    """One tolerance (lab.check.limits.LIMIT_TOLERANCE) for speeds, positions and torques: a
+    figure exactly at its limit is at it (seed 8 of the faucet failed on "180.0 > 180.0")."""
+    assert judge(faucet, good(**changes)).passed is passes

@@ -16,7 +16,46 @@ import numpy as np
 
 from lab.models.robot import RobotDescription, robot_description
 
-__all__ = ["JointLimits", "LimitReport", "check_limits", "joint_rates"]
+__all__ = [
+    "LIMIT_TOLERANCE",
+    "SPEED_FRACTION",
+    "JointLimits",
+    "LimitReport",
+    "at_limit",
+    "check_limits",
+    "joint_rates",
+    "over_limit",
+    "speed_time_scale",
+]
+
+#: The one tolerance of every comparison of a measured or planned figure with a limit (joint
+#: speeds, torques, positions): a share of the limit's magnitude. Finite differences and the
+#: physics' last digits put a figure that sits exactly on its limit a hair above or below it;
+#: within this it counts as at the limit, not past it (the end stops' own tolerance,
+#: ``lab.models.objects.END_STOP_TOLERANCE_DEG``, is the same idea for the object's stop).
+LIMIT_TOLERANCE = 0.005
+#: Planned paths are timed so no joint's peak speed exceeds this share of its data-sheet
+#: limit: the margin left for the drives' tracking overshoot (the executor times its moves
+#: to the same share).
+SPEED_FRACTION = 0.8
+
+
+def over_limit(value: float, limit: float) -> bool:
+    """``value`` past ``limit`` (both >= 0) by more than :data:`LIMIT_TOLERANCE` of it."""
+    return bool(value > abs(limit) * (1.0 + LIMIT_TOLERANCE))
+
+
+def at_limit(value: float, limit: float) -> bool:
+    """``value`` at ``limit`` (both >= 0) within :data:`LIMIT_TOLERANCE`, or past it: how a
+    force-capped drive shows saturation (its torque cannot pass the cap)."""
+    return bool(value >= abs(limit) * (1.0 - LIMIT_TOLERANCE))
+
+
+def speed_time_scale(peak_speed_ratio: float, fraction: float = SPEED_FRACTION) -> float:
+    """Factor (>= 1) by which to stretch a path's time so its peak speed ratio (max of
+    ``|q̇| / q̇_max``) becomes at most ``fraction``: speeds scale with 1 / factor."""
+    return max(1.0, float(peak_speed_ratio) / fraction)
+
 
 #: Largest joint change between neighbouring waypoints (rad) before the path counts as a jump
 #: (an IK branch change): 200 waypoints of a smooth approach move a joint well under 1° each.
@@ -115,11 +154,11 @@ def check_limits(
         qd = qdd = np.zeros_like(q)
     ratio = np.abs(qd) / limits.max_speed
     peak = float(ratio.max(initial=0.0))
-    fast = peak > 1.0
+    fast = over_limit(peak, 1.0)
     for j, name in enumerate(limits.names):
         k = int(np.argmax(ratio[:, j]))
-        if ratio[k, j] > 1.0:
-            slow = ratio[:, j] > 1.0
+        if over_limit(ratio[k, j], 1.0):
+            slow = ratio[:, j] > 1.0 + LIMIT_TOLERANCE
             reasons.append(
                 f"{name} at {math.degrees(abs(qd[k, j])):.1f}°/s exceeds "
                 f"{math.degrees(limits.max_speed[j]):.0f}°/s at t = {t[k]:.2f} s "
@@ -131,7 +170,7 @@ def check_limits(
         aratio = np.abs(qdd) / limits.max_accel
         for j, name in enumerate(limits.names):
             k = int(np.argmax(aratio[:, j]))
-            if aratio[k, j] > 1.0:
+            if over_limit(aratio[k, j], 1.0):
                 acc_ok = False
                 reasons.append(
                     f"{name} accelerates at {math.degrees(abs(qdd[k, j])):.0f}°/s² "

@@ -1,0 +1,100 @@
+"""Seed robustness: every scenario under many seeds, pass counts and each failure's reason.
+
+    .venv/bin/python bench/seeds.py [--seeds 1-20] [--jobs 2] [--scenarios FILE ...]
+
+A scenario is only trustworthy when it passes under any seed, not only under its file's own.
+Each (scenario, seed) pair runs the whole pipeline (no recording, nothing written) in a spawn
+process pool; the JSON on stdout lists per scenario ``passed``/``runs``, the failing seeds and
+their verdict failures, and the phases that were retimed with their factors (largest seen).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing as mp
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _init() -> None:
+    """One BLAS thread per process (two processes share two cores)."""
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(1)
+
+
+def _one(file: str, seed: int) -> dict[str, Any]:
+    """Run one scenario file under ``seed``; the verdict and the retiming of the run."""
+    from lab.pipeline import run_scenario
+    from lab.scenario import load_scenario
+
+    scenario = load_scenario(file, seed=seed)
+    out = run_scenario(scenario, scenario_file=file, out_dir=None, record=False)
+    ex = out.report.get("execution") or {}
+    return {
+        "scenario": scenario.name,
+        "seed": seed,
+        "passed": out.passed,
+        "failures": list(out.report.get("failures", [])),
+        "retimed": dict(ex.get("retimed") or {}),
+        "bugs": list(out.bugs),
+    }
+
+
+def _seeds(text: str) -> list[int]:
+    """``1-20`` or ``1,4,9`` -> the seeds."""
+    out: list[int] = []
+    for part in text.split(","):
+        a, _, b = part.partition("-")
+        out.extend(range(int(a), int(b or a) + 1))
+    return out
+
+
+def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """Per scenario: pass/runs, the failing seeds with their reasons, the largest retimings."""
+    out: dict[str, Any] = {}
+    for r in sorted(rows, key=lambda r: (r["scenario"], r["seed"])):
+        s = out.setdefault(r["scenario"], {"passed": 0, "runs": 0, "failures": {}, "retimed": {}})
+        s["runs"] += 1
+        s["passed"] += int(r["passed"])
+        if not r["passed"]:
+            s["failures"][str(r["seed"])] = r["failures"] + r["bugs"]
+        for phase, f in r["retimed"].items():
+            s["retimed"][phase] = max(s["retimed"].get(phase, 0.0), float(f))
+    for s in out.values():
+        s["pass"] = f"{s['passed']}/{s['runs']}"
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--seeds", default="1-20", help="e.g. 1-20 or 1,4,9")
+    p.add_argument("--jobs", type=int, default=2)
+    p.add_argument("--scenarios", nargs="*", default=None)
+    args = p.parse_args(argv)
+    files = args.scenarios or sorted(str(f) for f in (REPO / "scenarios").glob("*.yaml"))
+    seeds = _seeds(args.seeds)
+    t0 = time.perf_counter()
+    ctx = mp.get_context("spawn")
+    with ProcessPoolExecutor(args.jobs, mp_context=ctx, initializer=_init) as pool:
+        futures = [pool.submit(_one, f, s) for f in files for s in seeds]
+        rows = [f.result() for f in futures]
+    result = {
+        "seeds": args.seeds,
+        "wall_s": round(time.perf_counter() - t0, 1),
+        "total": f"{sum(r['passed'] for r in rows)}/{len(rows)}",
+        "scenarios": summarise(rows),
+    }
+    json.dump(result, sys.stdout, indent=1, ensure_ascii=False)
+    print()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
