@@ -28,7 +28,14 @@ from lab.check.clearance import (
     sweep_clearance,
 )
 from lab.check.collision_model import Body, Primitive, RobotCollisionModel
-from lab.check.limits import JointLimits, check_limits
+from lab.check.limits import (
+    SPEED_FRACTION,
+    JointLimits,
+    LimitReport,
+    check_limits,
+    over_limit,
+    speed_time_scale,
+)
 from lab.check.path_ik import solve_paths
 from lab.check.scene import build_scene
 from lab.models.robot import robot_description
@@ -52,7 +59,13 @@ class CandidateCheck:
     ik_max_residual_m : largest TCP position miss of ``q`` along the path (m).
     reachable : IK residuals within ``scenario.checks.ik_tolerance_m`` and 1 mrad everywhere.
     within_limits : joint positions inside the limits minus ``scenario.checks.joint_margin_deg``.
-    within_speed_limits : joint speeds (from the candidate's timing) within the data sheet.
+    within_speed_limits : joint speeds (from the timing ``t``) within the data sheet.
+    retimed_by : factor by which ``t`` stretches the candidate's own (demonstration) timing so
+        that no joint's peak speed exceeds ``SPEED_FRACTION`` of its data-sheet limit (1.0: not
+        retimed); a uniform scaling of time, the joint path's shape is the checked one.
+    reaches_goal : the candidate's planned, settled end error is within the scenario's
+        ``expect.end_error_max_pct`` (a field that stops the DMP short of the pre-grasp makes
+        the descent start from the wrong place).
     continuous : no IK jump between neighbouring waypoints.
     collision_free : clearance to every scene body >= ``scenario.checks.clearance_margin_m``.
     self_collision_free : no contact between non-adjacent links (or the held object).
@@ -93,6 +106,8 @@ class CandidateCheck:
     clearance_samples: int = 0
     distance_queries: int = 0
     start_branch: int = 0
+    retimed_by: float = 1.0
+    reaches_goal: bool = True
     extra: dict[str, Any] = field(default_factory=dict)
 
     def summary(self) -> dict[str, Any]:
@@ -116,6 +131,8 @@ class CandidateCheck:
             "ik_max_residual_m": self.ik_max_residual_m,
             "feasible": self.feasible,
             "start_branch": self.start_branch,
+            "retimed_by": self.retimed_by,
+            "reaches_goal": self.reaches_goal,
             "reasons": list(self.reasons),
         }
 
@@ -315,8 +332,8 @@ TOOL_LINKS = robot_description().tool_links
 
 def _branch_may_help(check: CandidateCheck, tool: set[str]) -> bool:
     """An infeasible path is worth retrying on another arm branch unless the tool itself
-    collides: the tool's pose is the TCP path's, the same on every branch."""
-    if check.feasible:
+    collides or the path misses its goal: both are the TCP path's, the same on every branch."""
+    if check.feasible or not check.reaches_goal:
         return False
     return check.collision_free or check.min_clearance_link not in tool
 
@@ -374,8 +391,16 @@ def _check_branch(
                 f"{checks.ik_tolerance_m * 1000:g} mm, {math.degrees(IK_ORIENTATION_TOL_RAD):.2f}°;"
                 f" {int(np.count_nonzero(miss))} of {W} waypoints)"
             )
-        lim = check_limits(t, q, ctx.limits, margin_rad)
+        t, lim, retimed_by = _timed_within_speeds(t, q, ctx.limits, margin_rad)
         reasons.extend(lim.reasons)
+        end_max = float(ctx.scenario.expect.end_error_max_pct)
+        reaches_goal = not over_limit(float(c.end_error_pct), end_max)
+        if not reaches_goal:
+            reasons.append(
+                f"does not reach its goal: the planned path settles "
+                f"{float(c.end_error_pct):.2f} % of the approach length short of the pre-grasp "
+                f"(> {end_max:g} % allowed, expect.end_error_max_pct)"
+            )
         cr = sweep_clearance(
             ctx.model,
             ctx.scene,
@@ -392,12 +417,9 @@ def _check_branch(
         geometric = (
             reachable and lim.within_limits and lim.continuous and collision_free and self_free
         )
-        feasible = geometric and lim.within_speed_limits and lim.within_accel_limits
-        if geometric and not lim.within_speed_limits:
-            reasons.append(
-                f"geometrically feasible but too fast: slow the approach by "
-                f"{lim.peak_speed_ratio:.2f}x to stay within the joint speeds"
-            )
+        feasible = (
+            geometric and reaches_goal and lim.within_speed_limits and lim.within_accel_limits
+        )
         out[mth] = CandidateCheck(
             method=mth,
             t=t,
@@ -426,8 +448,28 @@ def _check_branch(
             clearance_samples=cr.samples,
             distance_queries=cr.queries,
             start_branch=branch,
+            retimed_by=retimed_by,
+            reaches_goal=reaches_goal,
         )
     return out
+
+
+def _timed_within_speeds(
+    t: np.ndarray, q: np.ndarray, limits: JointLimits, margin_rad: float
+) -> tuple[np.ndarray, LimitReport, float]:
+    """The limit checks of the path at its own timing, or (when a joint is faster than
+    ``SPEED_FRACTION`` of its data-sheet speed) of the path slowed down uniformly in time until
+    it fits, re-checked: ``(t, report, factor)``, ``factor`` >= 1 the stretch applied.
+
+    A path with an IK jump is not retimed: no slowing makes a branch change followable, and
+    the jump is its reason already.
+    """
+    lim = check_limits(t, q, limits, margin_rad)
+    scale = speed_time_scale(lim.peak_speed_ratio, SPEED_FRACTION)
+    if scale == 1.0 or not lim.continuous:
+        return t, lim, 1.0
+    t_slow = t[0] + (t - t[0]) * scale
+    return t_slow, check_limits(t_slow, q, limits, margin_rad), scale
 
 
 def _alternative_starts(

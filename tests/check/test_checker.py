@@ -9,6 +9,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from lab.check import check_candidates, select_candidate
+from lab.check.limits import SPEED_FRACTION
 from lab.paths import SCENARIO_DIR
 from lab.scenario import Obstacle, load_scenario
 
@@ -77,14 +78,36 @@ def test_an_obstacle_on_every_route_gives_no_feasible_candidate(faucet, ik) -> N
     assert all("obstacle 'wall'" in r for r in sel.reasons[1:])
 
 
-def test_geometrically_feasible_but_too_fast_says_so(ik) -> None:
+def test_a_too_fast_path_is_slowed_down_to_fit_and_rechecked(ik) -> None:
+    """A path faster than the data sheet is retimed (uniformly in time), not rejected."""
     sc = load_scenario(SCENARIO_DIR / "bolt_m20_nylon.yaml")
     cands = {"none": _detour(sc, 0.0, duration=0.25, name="none")}
     (chk,) = check_candidates(sc, cands, _down(sc), ik).values()
     assert chk.collision_free and chk.within_limits and chk.reachable
-    assert not chk.within_speed_limits and not chk.feasible and chk.peak_speed_ratio > 1.0
-    assert any(r.startswith("geometrically feasible but too fast") for r in chk.reasons)
-    assert any("°/s exceeds" in r for r in chk.reasons)
+    assert chk.within_speed_limits and chk.feasible, chk.reasons
+    assert chk.retimed_by > 1.0
+    assert chk.peak_speed_ratio == pytest.approx(SPEED_FRACTION, rel=1e-6)
+    assert chk.t[-1] - chk.t[0] == pytest.approx(0.25 * chk.retimed_by)
+    assert chk.summary()["retimed_by"] == chk.retimed_by
+    slow = {"none": _detour(sc, 0.0, duration=20.0, name="none")}
+    (unhurried,) = check_candidates(sc, slow, _down(sc), ik).values()
+    assert unhurried.retimed_by == 1.0 and unhurried.t[-1] == pytest.approx(20.0)
+
+
+def test_a_candidate_that_stops_short_of_its_goal_is_not_feasible(faucet, ik) -> None:
+    """The field that stops the DMP 11.9 % short of the pre-grasp (faucet seeds 1, 4, 9) made
+    the executor descend from 44 mm off: such a candidate is not feasible and not selected."""
+    high = _detour(faucet, 0.12, name="high")
+    short = StandIn("short", high.t, high.Y, error_m=0.0, end_error_pct=11.9)
+    checks = check_candidates(faucet, {"high": high, "short": short}, _down(faucet), ik)
+    assert checks["high"].feasible and checks["high"].reaches_goal
+    bad = checks["short"]
+    assert not bad.feasible and not bad.reaches_goal
+    assert bad.collision_free and bad.within_limits  # only the end error fails it
+    assert any(r.startswith("does not reach its goal") and "11.90 %" in r for r in bad.reasons)
+    sel = select_candidate(checks)
+    assert sel.method == "high"  # though "short" has the smaller error
+    assert any(r.startswith("rejected short: does not reach its goal") for r in sel.reasons)
 
 
 def test_orientations_per_method_q_start_and_a_held_object(faucet, ik) -> None:

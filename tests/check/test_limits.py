@@ -7,7 +7,15 @@ import math
 import numpy as np
 import pytest
 
-from lab.check.limits import JointLimits, check_limits
+from lab.check.limits import (
+    LIMIT_TOLERANCE,
+    SPEED_FRACTION,
+    JointLimits,
+    at_limit,
+    check_limits,
+    over_limit,
+    speed_time_scale,
+)
 from lab.models.robot import robot_description
 
 LIMITS = JointLimits.from_robot()
@@ -86,3 +94,25 @@ def test_acceleration_is_checked_only_with_a_limit() -> None:
     rep = check_limits(t, q, strict, MARGIN)
     assert not rep.within_accel_limits
     assert any(r.startswith("A5 accelerates at") for r in rep.reasons)
+
+
+def test_comparisons_with_a_limit_allow_the_stated_tolerance() -> None:
+    assert not over_limit(180.0, 180.0) and not over_limit(180.0 * (1 + LIMIT_TOLERANCE), 180.0)
+    assert over_limit(180.0 * (1 + 2 * LIMIT_TOLERANCE), 180.0)
+    assert at_limit(40.0, 40.0) and at_limit(40.0 * (1 - LIMIT_TOLERANCE), 40.0)
+    assert not at_limit(40.0 * (1 - 2 * LIMIT_TOLERANCE), 40.0)
+
+
+def test_a_joint_exactly_at_its_speed_limit_is_within_it() -> None:
+    """A constant-speed A6 at exactly its data-sheet speed: at the limit, not over it."""
+    t, q = _path(n=201, duration=1.0)
+    q[:, 5] = np.radians(-90.0) + LIMITS.max_speed[5] * t  # A6: -90° .. +90°
+    rep = check_limits(t, q, LIMITS, MARGIN)
+    assert rep.peak_speed_ratio == pytest.approx(1.0)
+    assert rep.within_speed_limits and rep.reasons == []
+
+
+@pytest.mark.parametrize(("ratio", "scale"), [(0.3, 1.0), (0.8, 1.0), (1.6, 2.0), (2.4, 3.0)])
+def test_speed_time_scale_only_slows_down_to_the_margin(ratio: float, scale: float) -> None:
+    assert speed_time_scale(ratio, 0.8) == pytest.approx(scale)
+    assert speed_time_scale(ratio) == pytest.approx(max(1.0, ratio / SPEED_FRACTION))
