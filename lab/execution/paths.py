@@ -2,9 +2,9 @@
 
 POSITION_CONTROL ignores the URDF velocity limits, so a path is retimed
 here before it is commanded: uniformly, so its shape (the planned, checked path) is kept, and so
-that no joint's speed exceeds a fraction of its data-sheet limit. The motors are capped at the
-data-sheet torques, so a path the drives cannot follow shows up as saturation, not as a
-superhuman robot.
+that no joint's speed exceeds a fraction of its data-sheet limit and no joint accelerates faster
+than :data:`ACCEL_RAMP_S` allows. The motors are capped at the data-sheet torques, so a path the
+drives cannot follow shows up as saturation, not as a superhuman robot.
 """
 
 from __future__ import annotations
@@ -12,6 +12,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from lab.check.limits import joint_rates
+
+#: The acceleration bound of a retimed path: no joint accelerates by more than its data-sheet
+#: speed per this many seconds (A1: 98°/s per 0.25 s = 392°/s²). The data sheet gives no
+#: acceleration limits; the drives' torque caps are the real bound, and a DMP rollout sped up
+#: to the speed limits starts with a jerk of some 30 rad/s² in A1 whose reaction saturates A3
+#: (faucet_obstacle, seed 10). With this bound no approach of the shipped scenarios saturates
+#: a drive under seeds 1-20 (bench/seeds.py).
+ACCEL_RAMP_S = 0.25
 
 
 @dataclass(frozen=True)
@@ -47,17 +57,29 @@ def peak_speed(t: np.ndarray, q: np.ndarray) -> np.ndarray:
     return np.max(np.abs(np.diff(q, axis=0)) / dt[:, None], axis=0)
 
 
+def peak_accel(t: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Per-joint peak of the finite-difference acceleration ``(7,)`` rad/s² (zeros for fewer
+    than three samples)."""
+    if t.size < 3:
+        return np.zeros(q.shape[1])
+    return np.max(np.abs(joint_rates(t, q)[1]), axis=0)
+
+
 def retime(
     t: np.ndarray,
     q: np.ndarray,
     max_speed: np.ndarray,
     speed_fraction: float,
     min_duration: float = 0.2,
+    accel_ramp_s: float = ACCEL_RAMP_S,
 ) -> JointPath:
-    """Scale time uniformly so the peak joint speed is ``speed_fraction`` of its limit.
+    """Scale time uniformly so the peak joint speed is ``speed_fraction`` of its limit, or
+    slower where the acceleration bound ``max_speed / accel_ramp_s`` needs it.
 
     The shape of the path and its relative speed profile (a DMP's smooth bell) are kept; the
-    path may get faster or slower than planned. ``t (n,)`` s, ``q (n,7)`` rad.
+    path may get faster or slower than planned (a time scale ``k`` divides speeds by ``k`` and
+    accelerations by ``k²``). ``t (n,)`` s, ``q (n,7)`` rad; ``accel_ramp_s = 0``: no
+    acceleration bound.
     """
     t = np.asarray(t, dtype=float) - float(t[0])
     q = np.asarray(q, dtype=float)
@@ -65,6 +87,9 @@ def retime(
         raise ValueError("a joint path needs at least two samples over a positive duration")
     ratio = float(np.max(peak_speed(t, q) / (speed_fraction * max_speed)))
     scale = max(ratio, min_duration / float(t[-1]))
+    if accel_ramp_s > 0:
+        accel_ratio = float(np.max(peak_accel(t, q) * accel_ramp_s / max_speed))
+        scale = max(scale, float(np.sqrt(accel_ratio)))
     return JointPath(t * scale, q)
 
 

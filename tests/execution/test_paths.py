@@ -5,7 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lab.execution.paths import JointPath, min_jerk, peak_speed, retime, trim_still_tail
+from lab.execution.paths import (
+    ACCEL_RAMP_S,
+    JointPath,
+    min_jerk,
+    peak_accel,
+    peak_speed,
+    retime,
+    trim_still_tail,
+)
 
 
 def test_retime_peaks_at_the_fraction_of_the_speed_limit() -> None:
@@ -55,3 +63,20 @@ def test_min_jerk_starts_and_stops_at_rest() -> None:
     rate = np.gradient(b, s)
     assert rate[0] == pytest.approx(0.0, abs=1e-5) and rate[-1] == pytest.approx(0.0, abs=1e-5)
     assert rate.max() == pytest.approx(1.875, rel=1e-4)
+
+
+def test_retime_bounds_the_acceleration_of_a_path_that_starts_with_a_jerk() -> None:
+    """A DMP-like start (speed rising within 0.1 s) sped up to the speed limits alone would
+    accelerate A1 far past what its drive can; the retime also bounds the acceleration."""
+    t = np.linspace(0.0, 10.0, 400)
+    s = (1.0 - np.exp(-t / 0.1)) * 0.02 + 0.98 * min_jerk(t / 10.0)
+    q = np.outer(s, np.linspace(0.3, 1.2, 7))
+    limits = np.radians([98, 98, 100, 130, 140, 180, 180])
+    speed_only = retime(t, q, limits, 0.8, accel_ramp_s=0.0)
+    assert np.max(peak_accel(speed_only.t, q) * ACCEL_RAMP_S / limits) > 1.5
+    path = retime(t, q, limits, 0.8)
+    accel = peak_accel(path.t, path.q) * ACCEL_RAMP_S / limits
+    assert accel.max() == pytest.approx(1.0, rel=1e-9)
+    assert np.max(peak_speed(path.t, path.q) / limits) < 0.8
+    assert path.duration > speed_only.duration
+    np.testing.assert_array_equal(path.q, q)
