@@ -1,11 +1,15 @@
 """Seed robustness: every scenario under many seeds, pass counts and each failure's reason.
 
     .venv/bin/python bench/seeds.py [--seeds 1-20] [--jobs 2] [--scenarios FILE ...]
+                                    [--log FILE.jsonl] [--summarise FILE.jsonl]
 
 A scenario is only trustworthy when it passes under any seed, not only under its file's own.
 Each (scenario, seed) pair runs the whole pipeline (no recording, nothing written) in a spawn
 process pool; the JSON on stdout lists per scenario ``passed``/``runs``, the failing seeds and
 their verdict failures, and the phases that were retimed with their factors (largest seen).
+The runs go seed by seed (every scenario under seed 1, then seed 2, ...) and each finished run
+is appended to ``--log`` at once, so an interrupted measurement still covers every scenario
+evenly and ``--summarise LOG`` prints what it has.
 """
 
 from __future__ import annotations
@@ -15,7 +19,7 @@ import json
 import multiprocessing as mp
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
@@ -72,19 +76,34 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
     return out
 
 
+def _run(args: argparse.Namespace) -> list[dict[str, Any]]:
+    files = args.scenarios or sorted(str(f) for f in (REPO / "scenarios").glob("*.yaml"))
+    ctx = mp.get_context("spawn")
+    rows: list[dict[str, Any]] = []
+    with ProcessPoolExecutor(args.jobs, mp_context=ctx, initializer=_init) as pool:
+        futures = [pool.submit(_one, f, s) for s in _seeds(args.seeds) for f in files]
+        for fut in as_completed(futures):
+            rows.append(fut.result())
+            if args.log is not None:
+                with args.log.open("a") as fh:
+                    fh.write(json.dumps(rows[-1], ensure_ascii=False) + "\n")
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seeds", default="1-20", help="e.g. 1-20 or 1,4,9")
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--scenarios", nargs="*", default=None)
+    p.add_argument("--log", type=Path, default=None, help="append each run's row (JSON lines)")
+    p.add_argument("--summarise", type=Path, default=None, help="only summarise this log")
     args = p.parse_args(argv)
-    files = args.scenarios or sorted(str(f) for f in (REPO / "scenarios").glob("*.yaml"))
-    seeds = _seeds(args.seeds)
     t0 = time.perf_counter()
-    ctx = mp.get_context("spawn")
-    with ProcessPoolExecutor(args.jobs, mp_context=ctx, initializer=_init) as pool:
-        futures = [pool.submit(_one, f, s) for f in files for s in seeds]
-        rows = [f.result() for f in futures]
+    if args.summarise is not None:
+        lines = args.summarise.read_text().splitlines()
+        rows = [json.loads(line) for line in lines if line.strip()]
+    else:
+        rows = _run(args)
     result = {
         "seeds": args.seeds,
         "wall_s": round(time.perf_counter() - t0, 1),
