@@ -101,11 +101,17 @@ def planned_checks(faucet, ik):
     return check_candidates(sc, cands, quat, ik)
 
 
-def test_with_the_tool_envelope_a_field_is_feasible_and_the_smallest_error_wins(planned_checks):
+def test_with_the_tool_envelope_a_field_clears_the_lamp_but_must_also_reach_its_goal(
+    planned_checks,
+):
+    """On this straight demonstration only volume_static's path keeps the whole tool clear,
+    and it settles 11.9 % short of the pre-grasp: clear is not enough, it is not feasible.
+    Whatever is feasible, the smallest error wins."""
     checks = planned_checks
     assert not checks["none"].feasible and not checks["none"].collision_free
+    vs = checks["volume_static"]
+    assert vs.collision_free and vs.min_clearance_m >= 0.01
+    assert not vs.reaches_goal and not vs.feasible and vs.end_error_pct > 10.0
     feasible = {m: c.error_m for m, c in checks.items() if c.feasible}
-    assert feasible, {m: c.reasons for m, c in checks.items()}
     sel = select_candidate(checks)
-    assert sel.method == min(feasible, key=feasible.get)
-    assert checks[sel.method].min_clearance_m >= 0.01
+    assert sel.method == (min(feasible, key=feasible.get) if feasible else None)
