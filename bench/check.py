@@ -7,8 +7,8 @@ for the bare ones), then checked at ``--waypoints`` waypoints each: warm-started
 null-space objectives (joint limits; the upper arm's FCL distances to the obstacles), joint
 limits and speeds, certified FCL clearance, self-collision. ``cold_s`` includes building the
 robot model, the self-collision pair list and the scene; ``warm_s`` is the median of
-``--repeats`` further calls. BLAS threads are pinned to one (DESIGN.md section 6: thread counts
-change timings on 2 cores).
+``--repeats`` further calls. BLAS threads are pinned to one (docs/traps.md §Benchmark threads:
+thread counts change timings on 2 cores).
 
     .venv/bin/python bench/check.py [scenario.yaml] [--waypoints 200] [--repeats 5]
 """

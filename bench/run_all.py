@@ -2,7 +2,7 @@
 
     .venv/bin/python bench/run_all.py [--jobs N] [--scenarios FILE ...] [--out FILE]
 
-Two measurements (BLAS/OpenMP pinned to one thread per process, DESIGN.md section 6; wall
+Two measurements (BLAS/OpenMP pinned to one thread per process, docs/traps.md; wall
 times on a shared machine move with its load, so ``load_average`` is reported too):
 
 1. ``with_recording``: all scenarios as ``lab run --jobs N`` would run them (N spawn processes,

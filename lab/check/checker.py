@@ -74,7 +74,7 @@ class CandidateCheck:
     min_clearance_link, min_clearance_obstacle, min_clearance_time_s : where it happens.
     peak_speed_ratio : max ``|q̇| / q̇_max``; > 1 means too fast by that factor.
     feasible : passes every check; reasons : why not, in plain words (empty when feasible).
-    error_m, max_error_m, end_error_pct : carried from the candidate (DESIGN.md section 4).
+    error_m, max_error_m, end_error_pct : carried from the candidate (docs/method.md).
     start_branch : 0 for the preferred start posture, k for the k-th alternative branch tried
         because the path was infeasible from the preferred one.
     """
@@ -111,7 +111,7 @@ class CandidateCheck:
     extra: dict[str, Any] = field(default_factory=dict)
 
     def summary(self) -> dict[str, Any]:
-        """JSON-able figures (no arrays) for the report (DESIGN.md section 8)."""
+        """JSON-able figures (no arrays) for the report (docs/architecture.md §Report contract)."""
         return {
             "method": self.method,
             "error_m": self.error_m,

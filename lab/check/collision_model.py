@@ -52,7 +52,8 @@ class Primitive:
     shape : ``box`` (size = full extents x, y, z), ``cylinder`` / ``capsule`` (radius, length
         along z; a capsule's length excludes its caps), ``sphere`` (radius,), ``ellipsoid``
         (semi-axes), ``convex`` / ``mesh`` (``vertices`` (n, 3) m and ``faces`` (m, 3) ints;
-        convex goes to ``fcl.Convex`` (GJK, µs), mesh to a BVH (≈ 300x slower, DESIGN.md 6)).
+        convex goes to ``fcl.Convex`` (GJK, µs), mesh to a BVH (≈ 300x slower,
+        docs/traps.md §FCL cost)).
     """
 
     shape: str

@@ -1,7 +1,7 @@
 """Joint position, speed and acceleration limits of a timed joint path, in plain words.
 
 Why here and not in the simulator: PyBullet neither enforces URDF velocity limits under
-POSITION_CONTROL nor treats joint limits as hard stops (DESIGN.md section 6), so a plan must be
+POSITION_CONTROL nor treats joint limits as hard stops (docs/traps.md), so a plan must be
 proven inside them before it is executed. The limits are the robot description's
 (:mod:`lab.models.robot`, read from the URDF); the data sheet gives no acceleration limits, so
 accelerations are measured and only checked when a limit is supplied.

@@ -1,7 +1,7 @@
 """Joint paths for TCP paths: warm-started damped least squares on the numpy kinematics.
 
 Why not call :class:`lab.sim.ik.IKSolver` at every waypoint: its refine loop costs ~1-2 ms a
-waypoint (DESIGN.md section 6), ~2 s for six candidates at 200 waypoints. Here the paths of all
+waypoint (docs/traps.md), ~2 s for six candidates at 200 waypoints. Here the paths of all
 candidates advance in lockstep: a predictor pass takes one Newton step per waypoint from the
 previous waypoint's answer (so neighbours stay on one branch; a minimum-norm step does not wander
 in the null space), then all waypoints are polished together in one batch. The PyBullet IK is

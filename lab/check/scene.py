@@ -2,7 +2,7 @@
 
 Obstacles come from ``scenario.obstacles``: an ellipsoid is an ``fcl.Ellipsoid`` (exact), a
 box-like superquadric ``sum ((x_i / a_i)^(2 n_i)) = 1`` is the convex hull of points on its
-surface (``fcl.Convex``, µs a query; a BVH mesh would cost ~300x more, DESIGN.md section 6),
+surface (``fcl.Convex``, µs a query; a BVH mesh would cost ~300x more, docs/traps.md),
 inflated so it contains the true surface (the check errs on the safe side), or on request the
 bounding box ``|x_i| <= a_i`` (coarser, also containing it). Other static bodies arrive as
 simple ``(name, shape, size, T_base)`` descriptions, e.g. from ``lab.sim.world``.

@@ -2,7 +2,7 @@
 
 Why it is its own step: the paper executes the candidate with the smallest error; the lab also
 says when candidates tie and when none is feasible (a verdict, exit code 1), instead of
-hiding either (DESIGN.md section 4, "Candidate error").
+hiding either (docs/method.md §Candidate error and selection).
 """
 
 from __future__ import annotations
@@ -15,7 +15,8 @@ from lab.learn.potentials import METHODS
 
 __all__ = ["METHOD_ORDER", "TIE_TOL_M", "Selection", "select_candidate"]
 
-#: The paper's method order (DESIGN.md section 8 names), used only to break ties.
+#: The paper's method order (docs/architecture.md §Report contract names them), used only to
+#: break ties.
 METHOD_ORDER: tuple[str, ...] = METHODS
 
 #: Mean errors closer than this (m) count as a tie; the tie is broken by the method order.

@@ -1,5 +1,5 @@
 """Approach candidates: the DMP generalised to a new goal with no field and each of the five
-potential fields (paper section 2.2, Fig. 3; DESIGN.md section 4 "Candidate error")."""
+potential fields (paper section 2.2, Fig. 3; docs/method.md §Candidate error and selection)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Obstacle shapes and the five DMP coupling terms (DESIGN.md section 4, paper Table 2).
+"""Obstacle shapes and the five DMP coupling terms (docs/method.md, paper Table 2).
 
 The terms take their hyperparameters explicitly: the paper's Table 2 values are the scenario
 schema's defaults (``lab.scenario.Potentials``), the one place they are written.
@@ -86,7 +86,7 @@ class Superquadric:
     """Superquadric isopotential ``C(y) = sum_i ((R^T (y - c))_i / a_i)^(2 n_i) - 1``.
 
     ``C = 0`` on the surface, ``C < 0`` inside (a collision), ``C > 0`` outside
-    (Ginesi 2019; DESIGN.md section 4, field 4).
+    (Ginesi 2019; docs/method.md §Volume static).
 
     Parameters
     ----------

@@ -1,10 +1,10 @@
-"""Gaussian mixture regression (paper section 2.3; DESIGN.md section 4).
+"""Gaussian mixture regression (paper section 2.3; docs/method.md).
 
 ``h_k(x) ∝ pi_k N(x; mu_in,k, S_in,k)``, ``mu_out|in,k = mu_out,k + S_out,in,k S_in,k^-1
 (x - mu_in,k)``, ``S_out|in,k = S_out,k - S_out,in,k S_in,k^-1 S_in,out,k``; mean
 ``sum_k h_k mu_k``; covariance by moment matching ``sum_k h_k (S_k + mu_k mu_k^T) - mu mu^T``
 (the paper's ``sum h_k^2 S_k`` is the variance of the weighted mean of independent
-components, not the predictive covariance; we follow DESIGN.md and the ``gmr`` package).
+components, not the predictive covariance; we follow docs/method.md §GMR and the ``gmr`` package).
 """
 
 from __future__ import annotations

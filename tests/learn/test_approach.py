@@ -45,7 +45,7 @@ def test_end_error_pct_definition():
 
 @pytest.fixture(scope="module")
 def reference_case():
-    """DESIGN.md section 4: curve (t cos pi t, t sin pi t), 500 samples, ellipse (-0.5, 0.7)
+    """docs/method.md: curve (t cos pi t, t sin pi t), 500 samples, ellipse (-0.5, 0.7)
     with semi-axes (0.3, 0.2), K = 1050, dt = 0.002."""
     t = np.linspace(0.0, 1.0, 500)
     Y = np.column_stack([t * np.cos(np.pi * t), t * np.sin(np.pi * t)])
