@@ -25,6 +25,7 @@ from scipy.spatial.transform import Rotation
 
 from lab import catalog
 from lab.models.objects import hull_faces, object_model
+from lab.models.superquadric import surface_points
 from lab.paths import URDF_DIR
 from lab.scenario import Obstacle, Scenario
 
@@ -117,9 +118,10 @@ def superquadric_mesh(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Points on ``sum_i (x_i / a_i)^(2 n_i) = 1`` (the isopotential C = 0 of the obstacle field).
 
-    Rays from a latitude/longitude grid on the unit sphere are cut with the surface by
-    bisection (C is monotone along a ray), so any exponents >= 1 work; the surface is convex,
-    so its convex hull (what PyBullet collides with) lies just inside it.
+    Rays from a latitude/longitude grid on the unit sphere are cut with the surface by the lab's
+    one sampler (:func:`lab.models.superquadric.surface_points`), so PyBullet and the checker see
+    one shape; the surface is convex, so its convex hull (what PyBullet collides with) lies just
+    inside it.
     """
     n_lat, n_lon = resolution
     lat = np.linspace(0.0, math.pi, n_lat + 1)
@@ -129,17 +131,7 @@ def superquadric_mesh(
         [np.sin(la) * np.cos(lo), np.sin(la) * np.sin(lo), np.cos(la)], axis=-1
     ).reshape(-1, 3)
     dirs = np.vstack([dirs, [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]])
-    a = np.asarray(semi_axes, dtype=float)
-    n2 = 2.0 * np.asarray(exponents, dtype=float)
-    lo_t = np.zeros(len(dirs))
-    hi_t = np.full(len(dirs), float(a.max()) * 2.0)
-    for _ in range(60):
-        mid = 0.5 * (lo_t + hi_t)
-        c = np.sum(np.abs(mid[:, None] * dirs / a) ** n2, axis=1)
-        inside = c < 1.0
-        lo_t = np.where(inside, mid, lo_t)
-        hi_t = np.where(inside, hi_t, mid)
-    v = 0.5 * (lo_t + hi_t)[:, None] * dirs
+    v = surface_points(semi_axes, exponents, dirs)
     return v, hull_faces(v)
 
 
