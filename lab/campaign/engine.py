@@ -173,6 +173,120 @@ def _first_line(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {tail[0] if tail else ''}".strip()
 
 
+def _resumed_and_todo(
+    runs: list[RunSpec],
+    keys: list[str],
+    store: RunStore,
+    resume: bool,
+    results: list[RunResult | None],
+    on_result: Callable[[RunResult, int, int], None] | None,
+) -> list[int]:
+    """Fill ``results`` with the runs a resumed campaign already has; the indices left to run."""
+    todo: list[int] = []
+    for i, run in enumerate(runs):
+        done = store.load_complete(run) if resume else None
+        if done is None:
+            todo.append(i)
+            continue
+        results[i] = RunResult(run, done, "own", keys[i], resumed=True)
+        if on_result:
+            on_result(results[i], i, len(runs))
+    return todo
+
+
+def _group_sizes(todo: list[int], keys: list[str]) -> dict[str, int]:
+    """How many runs still to run take each skill."""
+    sizes: dict[str, int] = {}
+    for i in todo:
+        sizes[keys[i]] = sizes.get(keys[i], 0) + 1
+    return sizes
+
+
+@dataclass
+class _Dispatch:
+    """The driver's bookkeeping while runs are in flight: which skill each run takes, the
+    prepared skills still to hand out, and the submitted tasks."""
+
+    runs: list[RunSpec]
+    scenarios: list[Scenario]
+    keys: list[str]
+    shared: set[str]
+    left: dict[str, int]  # runs still to submit per skill key
+    record: str
+    out: CampaignRun
+    prep_task: Any
+    run_task: Any
+    skill_refs: dict[str, Any] = field(default_factory=dict)
+    pending: dict[Any, int] = field(default_factory=dict)
+
+    def submit(self, i: int) -> None:
+        """Submit run ``i``, preparing its skill first when several runs share it."""
+        k = self.keys[i]
+        ref = None
+        if k in self.shared:
+            if k not in self.skill_refs:
+                self.skill_refs[k] = self.prep_task.remote(self.scenarios[i])
+                self.out.skills_prepared += 1
+            ref = self.skill_refs[k]
+            self.left[k] -= 1
+            if self.left[k] == 0:
+                self.skill_refs.pop(k)  # the tasks hold the reference from here on
+        task = self.run_task.remote(self.runs[i], self.scenarios[i], ref, self.record)
+        self.pending[task] = i
+
+    def collect(self, ref: Any, store: RunStore) -> int:
+        """Take a finished task's outcome into the results (writing its files); its index."""
+        import ray
+
+        i = self.pending.pop(ref)
+        run, key = self.runs[i], self.keys[i]
+        skill = "shared" if key in self.shared else "own"
+        try:
+            report, rrd = ray.get(ref)
+        except RunInfeasible as exc:
+            msg = str(getattr(exc, "cause", None) or exc)
+            self.out.results[i] = RunResult(run, None, skill, key, msg, infeasible=True)
+        except Exception as exc:  # a crashed run is named, never counted a pass
+            self.out.results[i] = RunResult(run, None, skill, key, _first_line(exc))
+        else:
+            store.write(run, report, rrd)
+            self.out.results[i] = RunResult(run, report, skill, key)
+        return i
+
+
+def _drive(
+    d: _Dispatch,
+    queue: list[int],
+    store: RunStore,
+    window: int,
+    over_budget: Callable[[], bool],
+    on_result: Callable[[RunResult, int, int], None] | None,
+) -> None:
+    """Keep up to ``window`` runs in flight until all are done (or the budget stops
+    submitting); an interrupt cancels what is in flight."""
+    import ray
+
+    n = len(d.runs)
+    try:
+        while queue or d.pending:
+            if queue and over_budget():
+                d.out.budget_stopped = True
+                queue.clear()
+            while queue and len(d.pending) < window:
+                d.submit(queue.pop(0))
+            if not d.pending:
+                break
+            ready, _ = ray.wait(list(d.pending), num_returns=1, timeout=1.0)
+            for r in ready:
+                i = d.collect(r, store)
+                if on_result:
+                    on_result(d.out.results[i], i, n)  # type: ignore[arg-type]
+    except KeyboardInterrupt:
+        d.out.interrupted = True
+        for r in d.pending:
+            ray.cancel(r, force=True)
+
+
 def run_campaign(
     runs: list[RunSpec],
     scenarios: list[Scenario],
@@ -190,21 +304,10 @@ def run_campaign(
     import ray
 
     t0 = time.perf_counter()
-    n = len(runs)
-    results: list[RunResult | None] = [None] * n
+    results: list[RunResult | None] = [None] * len(runs)
     keys = [skill_key(sc) for sc in scenarios]
-    todo: list[int] = []
-    for i, run in enumerate(runs):
-        done = store.load_complete(run) if resume else None
-        if done is not None:
-            results[i] = RunResult(run, done, "own", keys[i], resumed=True)
-            if on_result:
-                on_result(results[i], i, n)
-        else:
-            todo.append(i)
-    group_size: dict[str, int] = {}
-    for i in todo:
-        group_size[keys[i]] = group_size.get(keys[i], 0) + 1
+    todo = _resumed_and_todo(runs, keys, store, resume, results, on_result)
+    group_size = _group_sizes(todo, keys)
     shared = {k for k, c in group_size.items() if reuse and c >= 2}
 
     started = init_ray(address, workers) if todo else False
@@ -214,54 +317,22 @@ def run_campaign(
             return out
         cpus = int(ray.cluster_resources().get("CPU", 1))
         out.workers = cpus
-        prep_task = ray.remote(num_cpus=1, max_retries=3)(prepare)
-        run_task = ray.remote(num_cpus=1, max_retries=3, num_returns=1)(execute_run)
-        skill_refs: dict[str, Any] = {}
-        left: dict[str, int] = dict(group_size)
-        pending: dict[Any, int] = {}
-        queue = list(todo)
-        window = 2 * cpus
-        try:
-            while queue or pending:
-                budget_ok = max_wall_s is None or time.perf_counter() - t0 < max_wall_s
-                if not budget_ok and queue:
-                    out.budget_stopped = True
-                    queue.clear()
-                while queue and len(pending) < window:
-                    i = queue.pop(0)
-                    k = keys[i]
-                    ref = None
-                    if k in shared:
-                        if k not in skill_refs:
-                            skill_refs[k] = prep_task.remote(scenarios[i])
-                            out.skills_prepared += 1
-                        ref = skill_refs[k]
-                        left[k] -= 1
-                        if left[k] == 0:
-                            skill_refs.pop(k)  # the tasks hold the reference from here on
-                    pending[run_task.remote(runs[i], scenarios[i], ref, record)] = i
-                if not pending:
-                    break
-                ready, _ = ray.wait(list(pending), num_returns=1, timeout=1.0)
-                for r in ready:
-                    i = pending.pop(r)
-                    skill = "shared" if keys[i] in shared else "own"
-                    try:
-                        report, rrd = ray.get(r)
-                    except RunInfeasible as exc:
-                        msg = str(getattr(exc, "cause", None) or exc)
-                        results[i] = RunResult(runs[i], None, skill, keys[i], msg, infeasible=True)
-                    except Exception as exc:  # a crashed run is named, never counted a pass
-                        results[i] = RunResult(runs[i], None, skill, keys[i], _first_line(exc))
-                    else:
-                        store.write(runs[i], report, rrd)
-                        results[i] = RunResult(runs[i], report, skill, keys[i])
-                    if on_result:
-                        on_result(results[i], i, n)
-        except KeyboardInterrupt:
-            out.interrupted = True
-            for r in pending:
-                ray.cancel(r, force=True)
+        dispatch = _Dispatch(
+            runs,
+            scenarios,
+            keys,
+            shared,
+            dict(group_size),
+            record,
+            out,
+            prep_task=ray.remote(num_cpus=1, max_retries=3)(prepare),
+            run_task=ray.remote(num_cpus=1, max_retries=3, num_returns=1)(execute_run),
+        )
+
+        def over_budget() -> bool:
+            return max_wall_s is not None and time.perf_counter() - t0 >= max_wall_s
+
+        _drive(dispatch, list(todo), store, 2 * cpus, over_budget, on_result)
     finally:
         out.wall_s = time.perf_counter() - t0
         if started:
