@@ -78,16 +78,7 @@ def remove_spikes(
     max_width : longest run of consecutive samples taken as one spike. neighbours : >= 1.
     """
     X = _as_2d(X, "remove_spikes X")
-    if int(window) != window or window < 5 or window % 2 == 0:
-        raise ValueError(f"remove_spikes window must be an odd integer >= 5, got {window}")
-    if not n_sigmas > 0:
-        raise ValueError(f"remove_spikes n_sigmas must be > 0, got {n_sigmas}")
-    if int(degree) != degree or degree < 1:
-        raise ValueError(f"remove_spikes degree must be an integer >= 1, got {degree}")
-    if int(max_width) != max_width or max_width < 1:
-        raise ValueError(f"remove_spikes max_width must be an integer >= 1, got {max_width}")
-    if int(neighbours) != neighbours or neighbours < 1:
-        raise ValueError(f"remove_spikes neighbours must be an integer >= 1, got {neighbours}")
+    _check_spike_args(window, n_sigmas, degree, max_width, neighbours)
     n = X.shape[0]
     w = min(int(window), n - (1 - n % 2))  # odd, <= n
     deg = min(int(degree), w - 5)
@@ -98,57 +89,101 @@ def remove_spikes(
     step = np.median(np.abs(np.diff(X, axis=0)), axis=0)
     floor = 1e-3 * step + 1e-9 * (1.0 + np.abs(X).max(axis=0))
     thr = float(n_sigmas) ** 2
+    runs = _candidate_runs(n, int(max_width))
+    # scores change only near a new spike: rescore the runs within reach of it
+    reach = w + int(neighbours) + int(max_width)
     excl = np.zeros(n, bool)
     for _ in range(_ROUNDS):
-        # noise scale: single-sample leave-one-out residuals of the clean samples
-        every = np.arange(n)[:, None]
-        r, q = fit.residual(X, every, excl, every, every[:, 0])
-        r = r / np.sqrt(q)[:, None]
-        sigma = _MAD_TO_SIGMA * np.median(np.abs(r[~excl] - np.median(r[~excl], 0)), axis=0)
-        sigma = np.maximum(sigma, floor)
-        Z = X / sigma
-        excl = np.zeros(n, bool)
-        # every run of 1..max_width samples; shorter runs padded by repeating their last
-        runs = np.concatenate(
-            [
-                np.minimum(
-                    np.arange(n - k + 1)[:, None] + np.arange(int(max_width)),
-                    np.arange(n - k + 1)[:, None] + k - 1,
-                )
-                for k in range(1, int(max_width) + 1)
-            ]
-        )
-        # scores change only near a new spike: rescore the runs within reach of it
-        reach = w + int(neighbours) + int(max_width)
-        score = np.full(len(runs), -np.inf)
-        todo = np.ones(len(runs), bool)
-        while excl.sum() < n // 3:
-            free = ~excl[runs].any(axis=1)
-            score[~free] = -np.inf
-            todo &= free
-            if todo.any():
-                score[todo] = _score(fit, Z, excl, runs[todo], int(neighbours), thr)
-            j = int(np.argmax(score))
-            if not score[j] > thr:
-                break
-            excl[runs[j]] = True
-            todo = np.abs(runs[:, 0] - runs[j, 0]) <= reach
-        # give back, weakest first, what is no longer a spike with the others left out
-        while excl.any():
-            idx = np.flatnonzero(excl)
-            others = np.broadcast_to(excl, (idx.size, n)).copy()
-            others[np.arange(idx.size), idx] = False
-            s = _score(fit, Z, others, idx[:, None], int(neighbours))
-            k = int(np.argmin(s))
-            if s[k] > thr:
-                break
-            excl[idx[k]] = False
+        Z = X / _noise_scale(fit, X, excl, floor)
+        excl = _take_spikes(fit, Z, runs, reach, int(neighbours), thr)
+        _give_back(fit, Z, excl, int(neighbours), thr)
     out = X.copy()
     if excl.any():
         idx = np.flatnonzero(excl)
         r, _ = fit.residual(X, idx[:, None], excl, idx[:, None], idx)
         out[idx] = X[idx] - r
     return SpikeResult(out, excl, int(excl.sum()))
+
+
+def _check_spike_args(
+    window: int, n_sigmas: float, degree: int, max_width: int, neighbours: int
+) -> None:
+    """One line naming the first bad parameter of :func:`remove_spikes`."""
+    if int(window) != window or window < 5 or window % 2 == 0:
+        raise ValueError(f"remove_spikes window must be an odd integer >= 5, got {window}")
+    if not n_sigmas > 0:
+        raise ValueError(f"remove_spikes n_sigmas must be > 0, got {n_sigmas}")
+    if int(degree) != degree or degree < 1:
+        raise ValueError(f"remove_spikes degree must be an integer >= 1, got {degree}")
+    if int(max_width) != max_width or max_width < 1:
+        raise ValueError(f"remove_spikes max_width must be an integer >= 1, got {max_width}")
+    if int(neighbours) != neighbours or neighbours < 1:
+        raise ValueError(f"remove_spikes neighbours must be an integer >= 1, got {neighbours}")
+
+
+def _noise_scale(fit: _LocalFit, X: np.ndarray, excl: np.ndarray, floor: np.ndarray) -> np.ndarray:
+    """Per-channel robust (MAD) noise scale of the single-sample leave-one-out residuals of
+    the samples not in ``excl``, at least ``floor``."""
+    n = X.shape[0]
+    every = np.arange(n)[:, None]
+    r, q = fit.residual(X, every, excl, every, every[:, 0])
+    r = r / np.sqrt(q)[:, None]
+    sigma = _MAD_TO_SIGMA * np.median(np.abs(r[~excl] - np.median(r[~excl], 0)), axis=0)
+    return np.maximum(sigma, floor)
+
+
+def _candidate_runs(n: int, max_width: int) -> np.ndarray:
+    """Every run of 1..``max_width`` consecutive samples, (m, max_width); a shorter run padded
+    by repeating its last index."""
+    return np.concatenate(
+        [
+            np.minimum(
+                np.arange(n - k + 1)[:, None] + np.arange(max_width),
+                np.arange(n - k + 1)[:, None] + k - 1,
+            )
+            for k in range(1, max_width + 1)
+        ]
+    )
+
+
+def _take_spikes(
+    fit: _LocalFit, Z: np.ndarray, runs: np.ndarray, reach: int, neighbours: int, thr: float
+) -> np.ndarray:
+    """Greedily, strongest first, the runs scoring above ``thr`` (each left out of all later
+    fits; at most a third of the samples): the mask of samples taken."""
+    n = Z.shape[0]
+    excl = np.zeros(n, bool)
+    score = np.full(len(runs), -np.inf)
+    todo = np.ones(len(runs), bool)
+    while excl.sum() < n // 3:
+        free = ~excl[runs].any(axis=1)
+        score[~free] = -np.inf
+        todo &= free
+        if todo.any():
+            score[todo] = _score(fit, Z, excl, runs[todo], neighbours, thr)
+        j = int(np.argmax(score))
+        if not score[j] > thr:
+            break
+        excl[runs[j]] = True
+        todo = np.abs(runs[:, 0] - runs[j, 0]) <= reach
+    return excl
+
+
+def _give_back(
+    fit: _LocalFit, Z: np.ndarray, excl: np.ndarray, neighbours: int, thr: float
+) -> None:
+    """Clear in ``excl``, weakest first, every sample that is no longer a spike with the
+    others left out (in place)."""
+    n = Z.shape[0]
+    while excl.any():
+        idx = np.flatnonzero(excl)
+        others = np.broadcast_to(excl, (idx.size, n)).copy()
+        others[np.arange(idx.size), idx] = False
+        s = _score(fit, Z, others, idx[:, None], neighbours)
+        k = int(np.argmin(s))
+        if s[k] > thr:
+            break
+        excl[idx[k]] = False
 
 
 def _score(
