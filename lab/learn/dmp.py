@@ -221,6 +221,38 @@ class DMP:
         coupling : a coupling term (d = 2 or 3), added unscaled (paper Eq. 5).
         t_end : duration (s); default ``tau``. Use :meth:`settle_time` to settle.
         """
+        y0, g, tau, t_end = self._rollout_args(y0, goal, tau, dt, coupling, t_end)
+        d = self.n_dims
+        n = round(t_end / dt) + 1
+        t = np.arange(n) * dt
+        K, D = self.K, self.D
+        xh, fh, prop = self._phase_grid(tau, dt, n)
+        # phase-dependent input b(t) = K g - K (g - y0) x + K f(x)   (pastor)
+        #                           = K g + K (g - y0) f(x)          (ijspeert)
+        if self.form == "pastor":
+            Bh = K * g - K * (g - y0) * xh[:, None] + K * fh
+        else:
+            Bh = K * g + K * (g - y0) * fh
+        B_mid, B_at = Bh[1::2], Bh[::2]
+        if coupling is None:
+            Y, Z = _linear_response(y0, B_mid, prop)
+            Phi, min_C = np.zeros((n, d)), math.nan
+        else:
+            Y, Z, Phi, min_C = self._coupled(coupling, y0, B_mid, prop)
+        V = Z / tau
+        A = (B_at - K * Y - D * Z + Phi) / tau**2
+        return DMPRollout(t=t, Y=Y, V=V, A=A, min_C=float(min_C))
+
+    def _rollout_args(
+        self,
+        y0: np.ndarray | None,
+        goal: np.ndarray | None,
+        tau: float | None,
+        dt: float,
+        coupling: Coupling | None,
+        t_end: float | None,
+    ) -> tuple[np.ndarray, np.ndarray, float, float]:
+        """:meth:`rollout`'s arguments checked, defaults filled: ``(y0, goal, tau, t_end)``."""
         if not hasattr(self, "w_"):
             raise ValueError("DMP.rollout called before fit()/from_dict()")
         d = self.n_dims
@@ -239,47 +271,43 @@ class DMP:
                 f"coupling of dimension {coupling.dim} does not fit a {d}-D DMP "
                 "(fields need d = 2 or 3)"
             )
-        n = round(t_end / dt) + 1
-        t = np.arange(n) * dt
-        K, D = self.K, self.D
+        return y0, g, tau, t_end
+
+    def _phase_grid(
+        self, tau: float, dt: float, n: int
+    ) -> tuple[np.ndarray, np.ndarray, tuple[float, ...]]:
+        """Phase and forcing on the half-step grid and the step's propagator: independent of
+        y0 and goal, so cached per ``(tau, dt, n)`` (candidates share them)."""
         key = (tau, float(dt), n)
         cached = self._cache.get(key)
         if cached is None:
-            # phase and forcing on the half-step grid; independent of y0 and goal
             th = np.arange(2 * n - 1) * (0.5 * dt)
             xh = np.exp(-self.alpha_x * th / tau)
             cached = (xh, self.forcing(xh), self._propagator(tau, dt))
             if len(self._cache) > 8:
                 self._cache.clear()
             self._cache[key] = cached
-        xh, fh, prop = cached
-        # phase-dependent input b(t) = K g - K (g - y0) x + K f(x)   (pastor)
-        #                           = K g + K (g - y0) f(x)          (ijspeert)
-        if self.form == "pastor":
-            Bh = K * g - K * (g - y0) * xh[:, None] + K * fh
+        return cached
+
+    def _coupled(
+        self, coupling: Coupling, y0: np.ndarray, B_mid: np.ndarray, prop: tuple[float, ...]
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+        """Integrate with the coupling term: ``(Y, Z, Phi, min_C)`` (``min_C`` NaN without
+        obstacle shapes)."""
+        d = self.n_dims
+        fr = coupling.frame()
+        if fr is None:
+            Y, Z, Phi, min_C = _loop_coupled(coupling.kernel(), y0, B_mid, prop, d)
         else:
-            Bh = K * g + K * (g - y0) * fh
-        B_mid, B_at = Bh[1::2], Bh[::2]
-        Phi = np.zeros((n, d))
-        min_C = math.nan
-        if coupling is None:
-            Y, Z = _linear_response(y0, B_mid, prop)
-        else:
-            fr = coupling.frame()
-            if fr is None:
-                Y, Z, Phi, min_C = _loop_coupled(coupling.kernel(), y0, B_mid, prop, d)
-            else:
-                # integrate in the field's frame y = R y_l + c (exact: the DMP is isotropic)
-                R, c = fr[0][:d, :d], fr[1][:d]
-                Yl, Zl, Phil, min_C = _loop_coupled(
-                    coupling.kernel(local=True), (y0 - c) @ R, (B_mid - K * c) @ R, prop, d
-                )
-                Y, Z, Phi = Yl @ R.T + c, Zl @ R.T, Phil @ R.T
-            if not coupling.shapes():
-                min_C = math.nan
-        V = Z / tau
-        A = (B_at - K * Y - D * Z + Phi) / tau**2
-        return DMPRollout(t=t, Y=Y, V=V, A=A, min_C=float(min_C))
+            # integrate in the field's frame y = R y_l + c (exact: the DMP is isotropic)
+            R, c = fr[0][:d, :d], fr[1][:d]
+            Yl, Zl, Phil, min_C = _loop_coupled(
+                coupling.kernel(local=True), (y0 - c) @ R, (B_mid - self.K * c) @ R, prop, d
+            )
+            Y, Z, Phi = Yl @ R.T + c, Zl @ R.T, Phil @ R.T
+        if not coupling.shapes():
+            min_C = math.nan
+        return Y, Z, Phi, min_C
 
     # ---------------------------------------------------------- persistence
     def to_dict(self) -> dict:
