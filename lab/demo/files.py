@@ -73,7 +73,7 @@ import math
 import os
 import re
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, Literal
 
@@ -550,15 +550,38 @@ def _validate(
     period: float,
     rows: Sequence[int] | None,
 ) -> None:
+    """The checks in order, the first failing one raises (naming file, row and column)."""
+
     def row(i: int) -> int:
         return rows[i] if rows is not None else i + 1
 
+    _check_finite(path, row, t, position, quat, rpy)
+    _check_times(path, row, t, period)
+    _check_positions(path, row, position)
+    _check_quaternions(path, row, quat)
+    if rpy is not None:
+        _check_rpy(path, row, quat, rpy)
+
+
+def _check_finite(
+    path: Path,
+    row: Callable[[int], int],
+    t: np.ndarray,
+    position: np.ndarray,
+    quat: np.ndarray,
+    rpy: np.ndarray | None,
+) -> None:
+    """Every value a finite number."""
     names = COLUMNS if rpy is not None else REQUIRED_COLUMNS
     table = np.hstack([t[:, None], position, quat] + ([rpy] if rpy is not None else []))
     finite = np.isfinite(table)
     if not finite.all():
         i, k = (int(v[0]) for v in np.nonzero(~finite))
         raise _bad(path, row(i), names[k], float(table[i, k]), "a finite number")
+
+
+def _check_times(path: Path, row: Callable[[int], int], t: np.ndarray, period: float) -> None:
+    """Increasing times, ``period`` apart within the tolerance."""
     dt = np.diff(t)
     if (dt <= 0).any():
         i = int(np.argmax(dt <= 0)) + 1
@@ -574,6 +597,10 @@ def _validate(
             _Shown(f"a sampling interval of {dt[i - 1]:.4g} s"),
             f"sample_period_s {period:g} s within {PERIOD_TOLERANCE:.0%} (milliseconds?)",
         )
+
+
+def _check_positions(path: Path, row: Callable[[int], int], position: np.ndarray) -> None:
+    """Positions within reach of the base (metres, not millimetres)."""
     dist = np.linalg.norm(position, axis=1)
     far = ~(dist <= MAX_POSITION_M)
     if far.any():
@@ -585,6 +612,10 @@ def _validate(
             _Shown(f"a point {dist[i]:.4g} m from the base"),
             f"at most {MAX_POSITION_M:g} m: positions in metres, not millimetres",
         )
+
+
+def _check_quaternions(path: Path, row: Callable[[int], int], quat: np.ndarray) -> None:
+    """Unit quaternions within the tolerance."""
     norm = np.linalg.norm(quat, axis=1)
     nonunit = ~(np.abs(norm - 1.0) <= QUAT_NORM_TOLERANCE)
     if nonunit.any():
@@ -596,19 +627,22 @@ def _validate(
             _Shown(f"norm {norm[i]:.6g}"),
             f"a unit quaternion, xyzw (norm 1 within {QUAT_NORM_TOLERANCE:g})",
         )
-    if rpy is not None:
-        diff = (Rotation.from_euler("xyz", rpy) * Rotation.from_quat(quat).inv()).magnitude()
-        wrong = ~(diff <= RPY_TOLERANCE_RAD)
-        if wrong.any():
-            i = int(np.argmax(wrong))
-            raise _bad(
-                path,
-                row(i),
-                "roll_rad,pitch_rad,yaw_rad",
-                _Shown(f"angles {diff[i]:.3g} rad off the quaternion"),
-                f"agreement within {RPY_TOLERANCE_RAD:g} rad (scipy extrinsic 'xyz'), "
-                "or drop these columns",
-            )
+
+
+def _check_rpy(path: Path, row: Callable[[int], int], quat: np.ndarray, rpy: np.ndarray) -> None:
+    """The optional roll/pitch/yaw columns agree with the quaternion."""
+    diff = (Rotation.from_euler("xyz", rpy) * Rotation.from_quat(quat).inv()).magnitude()
+    wrong = ~(diff <= RPY_TOLERANCE_RAD)
+    if wrong.any():
+        i = int(np.argmax(wrong))
+        raise _bad(
+            path,
+            row(i),
+            "roll_rad,pitch_rad,yaw_rad",
+            _Shown(f"angles {diff[i]:.3g} rad off the quaternion"),
+            f"agreement within {RPY_TOLERANCE_RAD:g} rad (scipy extrinsic 'xyz'), "
+            "or drop these columns",
+        )
 
 
 # --------------------------------------------------------------------------------------------
