@@ -71,6 +71,13 @@ class ExecutionFigures:
     #: is always scaled (its peak set to the fraction, faster or slower than planned); the
     #: twist is listed only when its learned profile asked the wrist for more.
     retimed: dict[str, float] = field(default_factory=dict)
+    #: The first grip's yaw and why it was chosen (``lab.check.twist.GraspYawChoice.as_dict``).
+    grasp_yaw: dict[str, object] | None = None
+    #: One entry per grip, in order: ``turned_deg`` (task sense) and ``advance_mm`` (signed
+    #: along +z) of the object while gripped, ``slip_deg`` (peak |slip| of the grip) and
+    #: ``regrasp_disturbance_deg`` (|object turn| from the grip's end to the next grip's
+    #: start, or to the end of the run after the last).
+    grips: tuple[dict[str, float], ...] = ()
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready dict: infinities (no obstacle) become ``None``."""

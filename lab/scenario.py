@@ -203,10 +203,12 @@ class Start(_Model):
 class Task(_Model):
     """What to do: turn by ``turn_deg`` in ``direction`` (seen from the axis tip, +z)."""
 
-    turn_deg: Real(0.0, 360.0, open_lo=True) = Field(
-        description="How far to turn the object, deg, in (0, 360]: the demonstrator teaches "
-        "the whole turn in one hand-guided motion, and A7's 350 deg range wound up in the null "
-        "space allows one full turn. The sense is 'direction'."
+    turn_deg: Real(0.0, 1080.0, open_lo=True) = Field(
+        description="How far to turn the object, deg, in (0, 1080]. Up to one full turn the "
+        "demonstrator teaches it in one hand-guided motion (A7's 350 deg range wound up in "
+        "the null space allows one turn); a longer turn is taught as one of several equal "
+        "strokes of at most 240 deg, and the executor repeats the stroke with a regrasp "
+        "between strokes. The sense is 'direction'.",
     )
     direction: Literal["cw", "ccw"] = Field(
         "cw",
@@ -218,10 +220,14 @@ class Task(_Model):
         description="The approach ends this far above the grasp along the object axis, m, in "
         "[0.02, 0.3]; the descent covers the rest.",
     )
-    grasp_yaw_deg: Real(-180.0, 180.0) = Field(
-        0.0,
-        description="Tool yaw about the object axis at the grasp, deg, in [-180, 180] (0 puts "
-        "the pads on two hex flats).",
+    grasp_yaw_deg: Real(-180.0, 180.0) | None = Field(
+        None,
+        description="Tool yaw about the object axis at the grasp, deg, in [-180, 180], or "
+        "absent: the lab then chooses among the part's symmetric grips (hex flats every 60 "
+        "deg, the faucet tab every 180 deg, the round cap any yaw) the one that leaves A7 the "
+        "most room for the twist. A stated yaw must put the pads on a valid grip (0 puts them "
+        "on two hex flats); the lab grips at its symmetric equivalent that fits best, and the "
+        "report says which yaw was used and why.",
     )
 
 
@@ -661,6 +667,7 @@ class Scenario(_Model):
                     f"got {self.thread.pitch_mm:g}; expected an ISO 261 pitch of {self.object.size}"
                     f": {listed} (coarse first)",
                 )
+        self._check_grasp_yaw()
         self._check_obstacle_names()
         self._check_twist_length()
         self._check_rollout_steps()
@@ -676,6 +683,12 @@ class Scenario(_Model):
                 f"(demonstrator.approach_duration_s[1] {tau:g} s x ln(1e8) / alpha_x "
                 f"{dmp.alpha_x:g} / dt = {steps}): a larger dt or alpha_x, or a shorter approach",
             )
+
+    def _check_grasp_yaw(self) -> None:
+        yaw = self.task.grasp_yaw_deg
+        problem = None if yaw is None else object_model(self).grip_yaw_problem(yaw)
+        if problem is not None:
+            raise _Problem("task.grasp_yaw_deg", f"got {yaw:g}; expected {problem}")
 
     def _check_obstacle_names(self) -> None:
         first: dict[str, int] = {}
@@ -723,6 +736,16 @@ class Scenario(_Model):
     def grip_height_m(self) -> float:
         return object_model(self).grip_height_m(self.expected_advance_m)
 
+    @property
+    def nominal_grasp_yaw_deg(self) -> float:
+        """The grasp yaw the poses use: the stated one, else 0 (a valid grip of every kind).
+
+        The executor grips at its symmetric equivalent that leaves A7 the most room
+        (``lab.check.twist.plan_twist``); the demonstrator teaches from that same grip.
+        """
+        yaw = self.task.grasp_yaw_deg
+        return 0.0 if yaw is None else float(yaw)
+
     def T_base_object(self) -> np.ndarray:
         return self.object.pose.matrix()
 
@@ -733,7 +756,7 @@ class Scenario(_Model):
         T_obj = self.T_base_object()
         T = np.eye(4)
         T[:3, :3] = (
-            Rotation.from_euler("z", self.task.grasp_yaw_deg, degrees=True)
+            Rotation.from_euler("z", self.nominal_grasp_yaw_deg, degrees=True)
             * Rotation.from_quat([1.0, 0.0, 0.0, 0.0])
         ).as_matrix()
         T[2, 3] = self.grip_height_m

@@ -33,6 +33,40 @@ from lab.sim.ik import IKSolver
 JOINT_NAMES = tuple(f"A{i}" for i in range(1, 8))
 #: Peak A7 speed of the twist profile and of the wrist moves, as a fraction of its data sheet.
 WRIST_SPEED_FRACTION = 0.8
+#: Longest turn taught in one hand-guided motion [deg]: A7's 350 deg range, wound up in the
+#: null space, holds one full turn. A longer task is taught and executed as equal strokes.
+ONE_MOTION_MAX_DEG = 360.0
+#: Largest stroke of a task taught in strokes [deg]: one grip, with room for the grip yaw's
+#: symmetric steps (hex: 60 deg) and A7's margin inside its ±175 deg.
+STROKE_MAX_DEG = 240.0
+
+
+def stroke_count(scenario: Scenario) -> int:
+    """How many equal strokes the task is taught and executed in (1 up to a full turn).
+
+    A human turns a long way in strokes: grip, turn as far as the wrist allows, let go, turn
+    the hand back, grip again. The demonstrator teaches one stroke, the learner learns it,
+    and the executor repeats it this many times with a regrasp between strokes.
+    """
+    turn = scenario.task.turn_deg
+    if turn <= ONE_MOTION_MAX_DEG:
+        return 1
+    return math.ceil(turn / STROKE_MAX_DEG - 1e-9)
+
+
+def repeated(profile: TwistProfile, times: int) -> TwistProfile:
+    """``profile`` (one stroke, at rest at both ends) followed by ``times - 1`` copies of it,
+    each continuing from where the previous one ended."""
+    if times == 1:
+        return profile
+    t, a = profile.t, profile.angle
+    ts, angles = [t], [a]
+    for k in range(1, times):
+        ts.append(t[1:] + k * float(t[-1]))
+        angles.append(a[1:] + k * float(a[-1] - a[0]))
+    return TwistProfile(
+        np.concatenate(ts), np.concatenate(angles), profile.off_axis_m, profile.tilt_rad
+    )
 
 
 @dataclass(frozen=True)
@@ -69,6 +103,49 @@ class Segment:
     turn_back_rad: float  # turned back while open after this segment; 0 for the last
 
 
+def _wrap_deg(a: float) -> float:
+    """``a`` deg wrapped into (-180, 180]."""
+    return 180.0 - (180.0 - a) % 360.0
+
+
+@dataclass(frozen=True)
+class GraspYawChoice:
+    """Which grasp yaw the executor grips at first, and why (the report's ``grasp_yaw``).
+
+    ``stated_deg`` is the scenario's ``task.grasp_yaw_deg`` (None: the lab chose);
+    ``used_deg`` the yaw about the object axis, in the object's frame, of the first grip: the
+    symmetric equivalent (every ``symmetry_deg``; 0 = round, any yaw) of the stated (or 0)
+    yaw that centres the first stroke in A7's usable range; ``a7_room_deg`` what that leaves
+    A7 at the nearer end of the stroke.
+    """
+
+    stated_deg: float | None
+    used_deg: float
+    a7_room_deg: float
+    symmetry_deg: float
+
+    @property
+    def reason(self) -> str:
+        what = "the stated yaw's" if self.stated_deg is not None else "the"
+        sym = (
+            "any yaw (round part)"
+            if self.symmetry_deg == 0
+            else (f"equivalents every {self.symmetry_deg:g} deg")
+        )
+        return (
+            f"{what} grip among {sym} that leaves A7 the most room for the first stroke "
+            f"({self.a7_room_deg:.1f} deg to its usable limit)"
+        )
+
+    def as_dict(self) -> dict[str, object]:
+        return {
+            "stated_deg": self.stated_deg,
+            "used_deg": self.used_deg,
+            "a7_room_deg": self.a7_room_deg,
+            "reason": self.reason,
+        }
+
+
 @dataclass(frozen=True)
 class SegmentPlan:
     """Segments of the turn, the regrasp count, and why it is infeasible (empty if fine)."""
@@ -77,6 +154,7 @@ class SegmentPlan:
     reasons: tuple[str, ...]
     segments: tuple[Segment, ...]
     symmetry_rad: float
+    grasp_yaw: GraspYawChoice | None = None
 
     @property
     def regrasps(self) -> int:
@@ -204,8 +282,9 @@ def _axis_reasons(kin: AxisKinematics, lo: np.ndarray, hi: np.ndarray, tol_m: fl
 
 def _grip_yaw(
     kin: AxisKinematics, base_psi: float, sym: float, seg_turn: float, lo7: float, hi7: float
-) -> float:
-    """The symmetric equivalent of ``base_psi`` that centres the first stroke in A7's range.
+) -> tuple[float, float]:
+    """The symmetric equivalent of ``base_psi`` that centres the first stroke in A7's range,
+    and the room [rad] it leaves A7 at the nearer end of the stroke (negative: beyond).
 
     A7 travels by ``-seg_turn``; a round part (``sym == 0``) can be gripped at any yaw.
     """
@@ -223,7 +302,7 @@ def _grip_yaw(
         return min(a - lo7, hi7 - b)
 
     shift = max(shifts, key=lambda s: (round(fit(s), 9), -abs(s)))
-    return base_psi + shift
+    return base_psi + shift, fit(shift)
 
 
 def _split_times(profile: TwistProfile, bounds: list[float]) -> list[float]:
@@ -261,13 +340,16 @@ def plan_twist(
     q_pre: np.ndarray,
     object_angle: float = 0.0,
     allow_regrasp: bool = True,
+    strokes: int = 1,
 ) -> tuple[SegmentPlan, AxisKinematics]:
     """Grasp yaw, segments and regrasps so every joint stays inside its usable range.
 
     ``q_pre`` (7,) rad is the approach's last joint vector (at the pre-grasp); ``object_angle``
     rad the object's angle when it will be gripped. With ``allow_regrasp=False`` a turn beyond
     A7's range is rejected, the reason naming the joint and the angle it would need; A1..A6
-    are checked along the axis (descent + advance).
+    are checked along the axis (descent + advance). ``strokes`` > 1: ``profile`` is that many
+    equal strokes (:func:`repeated`), each ending in a regrasp (and split further if one
+    stroke is beyond A7's range).
     """
     margin = math.radians(scenario.checks.joint_margin_deg)
     lo, hi = ik.robot.lower + margin, ik.robot.upper - margin
@@ -279,12 +361,19 @@ def plan_twist(
     reasons = _axis_reasons(kin, lo, hi, scenario.checks.ik_tolerance_m)
     lo7, hi7 = float(lo[6]), float(hi[6])
     capacity = hi7 - lo7
-    n = 1
-    if allow_regrasp and abs(total) > capacity:
-        n = math.ceil(abs(total) / capacity - 1e-9)
+    per_stroke = 1
+    if allow_regrasp and abs(total) / strokes > capacity:
+        per_stroke = math.ceil(abs(total) / strokes / capacity - 1e-9)
+    n = strokes * per_stroke
     seg_turn = total / n
-    base_psi = math.radians(scenario.task.grasp_yaw_deg) + object_angle
-    psi = _grip_yaw(kin, base_psi, sym, seg_turn, lo7, hi7)
+    base_psi = math.radians(scenario.nominal_grasp_yaw_deg) + object_angle
+    psi, room = _grip_yaw(kin, base_psi, sym, seg_turn, lo7, hi7)
+    choice = GraspYawChoice(
+        stated_deg=scenario.task.grasp_yaw_deg,
+        used_deg=_wrap_deg(math.degrees(psi - object_angle)),
+        a7_room_deg=math.degrees(room),
+        symmetry_deg=math.degrees(sym),
+    )
     bounds = [i * seg_turn for i in range(n + 1)]
     times = _split_times(profile, bounds)
     segments: list[Segment] = []
@@ -300,7 +389,7 @@ def plan_twist(
             back = turn if sym == 0 else sym * round(turn / sym)
         segments.append(Segment(times[i], times[i + 1], bounds[i], bounds[i + 1], psi, back))
         psi = psi + turn - back
-    return SegmentPlan(not reasons, tuple(reasons), tuple(segments), sym), kin
+    return SegmentPlan(not reasons, tuple(reasons), tuple(segments), sym, choice), kin
 
 
 @dataclass(frozen=True)
@@ -378,10 +467,18 @@ def check_twist(
     A7's range a rejected plan instead of a regrasp plan.
     """
     learned = profile_from_curve(scenario, twist_t, twist_T)
-    profile = wrist_limited(learned, float(ik.robot.max_speed[6]))
-    scale = float(profile.t[-1] / learned.t[-1]) if learned.t[-1] > 0 else 1.0
+    stroke = wrist_limited(learned, float(ik.robot.max_speed[6]))
+    scale = float(stroke.t[-1] / learned.t[-1]) if learned.t[-1] > 0 else 1.0
+    strokes = stroke_count(scenario)
+    profile = repeated(stroke, strokes)
     segments, kin = plan_twist(
-        scenario, ik, profile, q_pre, object_angle=object_angle, allow_regrasp=allow_regrasp
+        scenario,
+        ik,
+        profile,
+        q_pre,
+        object_angle=object_angle,
+        allow_regrasp=allow_regrasp or strokes > 1,
+        strokes=strokes,
     )
     failures = list(segments.reasons)
     stop = end_stop_problem(scenario, profile)

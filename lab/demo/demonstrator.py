@@ -32,8 +32,10 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.spatial.transform import Rotation, Slerp
 
+from lab.check.twist import stroke_count
 from lab.demo import noise
 from lab.demo.data import Demonstration, DemoSet, Phase
+from lab.models.objects import object_model
 from lab.scenario import Demonstrator, Scenario
 from lab.sim.hand_guiding import SIM_DT_S, HandGuidingRig, ShadowArm
 from lab.sim.ik import IKSolver
@@ -98,13 +100,18 @@ def _approach_route(sc: Scenario) -> _Route:
     return _Route("approach", pose, "bell", d.approach_duration_s, 1.0)
 
 
-def _twist_route(sc: Scenario) -> _Route:
+def _twist_route(sc: Scenario, yaw_shift: float = 0.0) -> _Route:
+    """The teaching twist: one stroke (:func:`lab.check.twist.stroke_count`) from the grasp
+    turned by ``yaw_shift`` rad about the object axis (a symmetric equivalent of it)."""
     off = np.asarray(sc.demonstrator.teach_offset_m)
     T_obj = _shifted(sc.T_base_object(), off)
     T_grasp = _shifted(sc.T_base_grasp(), off)
-    T_obj_grasp = np.linalg.inv(T_obj) @ T_grasp
-    angle = sc.turn_sign * np.radians(sc.task.turn_deg)
-    advance = sc.expected_advance_m
+    R_shift = np.eye(4)
+    R_shift[:3, :3] = Rotation.from_euler("z", yaw_shift).as_matrix()
+    T_obj_grasp = R_shift @ np.linalg.inv(T_obj) @ T_grasp
+    strokes = stroke_count(sc)
+    angle = sc.turn_sign * np.radians(sc.task.turn_deg) / strokes
+    advance = sc.expected_advance_m / strokes
 
     def pose(s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         R_turn = Rotation.from_euler("z", (angle * s)[:, None]).as_matrix()  # object axis
@@ -285,14 +292,46 @@ def _branch_variants(q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> lis
     return out
 
 
+def _grip_shifts(sc: Scenario) -> list[float]:
+    """Yaw shifts [rad] to the grasp's symmetric equivalents, the stated grasp first, then by
+    size: a human grips the part the way the twist fits (as the executor does)."""
+    sym = object_model(sc).symmetry_rad
+    step = sym if sym > 0 else np.pi / 6  # a round part: any yaw; try every 30 deg
+    k = round(2 * np.pi / step)
+    shifts = [i * step for i in range(-(k // 2), k - k // 2)]
+    return sorted(shifts, key=lambda x: (abs(x), x))
+
+
 def _plan_twist(kin: _Kinematics, ik: IKSolver, sc: Scenario) -> _Nominal:
+    """The twist's nominal path from the first of the grasp's symmetric equivalents (stated
+    grasp first) whose path keeps every joint inside its limits; else the first problem."""
+    best: tuple[float, _Nominal] | None = None
+    problem: DemonstrationError | None = None
+    for shift in _grip_shifts(sc):
+        try:
+            nominal, margin = _plan_twist_at(kin, ik, sc, shift)
+        except DemonstrationError as exc:
+            problem = problem or exc
+            continue
+        if best is None or margin > best[0]:
+            best = (margin, nominal)
+        break  # _check_plan passed: every joint inside its limits
+    if best is None:
+        assert problem is not None
+        raise problem
+    return best[1]
+
+
+def _plan_twist_at(
+    kin: _Kinematics, ik: IKSolver, sc: Scenario, yaw_shift: float
+) -> tuple[_Nominal, float]:
     """Wind A7 towards the limit it turns away from, then turn; pick the best-margin start.
 
-    The turn needs about ``turn_deg`` of A7; the start is chosen among the arm's branches (flips)
-    with A7 nearest that limit, wound further in the null space, and the null-space objective
-    keeps winding during the turn.
+    The stroke needs about its angle of A7; the start is chosen among the arm's branches
+    (flips) with A7 nearest that limit, wound further in the null space, and the null-space
+    objective keeps winding during the turn. Returns the path and its smallest joint margin.
     """
-    route = _twist_route(sc)
+    route = _twist_route(sc, yaw_shift)
     P0, Q0 = route.pose(np.array([0.0]))
     res = ik.solve(P0[0], Q0[0])
     if not res.ok(1e-4):
@@ -300,7 +339,9 @@ def _plan_twist(kin: _Kinematics, ik: IKSolver, sc: Scenario) -> _Nominal:
             sc.name, "twist", "no IK solution within the limits at the teaching grasp pose"
         )
     # Which way A7 turns: its axis (the Jacobian's angular column) against the turn.
-    turn_vec = sc.T_base_object()[:3, 2] * sc.turn_sign * np.radians(sc.task.turn_deg)
+    turn_vec = (
+        sc.T_base_object()[:3, 2] * sc.turn_sign * np.radians(sc.task.turn_deg) / stroke_count(sc)
+    )
     mid = 0.5 * (kin.lower + kin.upper)
     weight = np.full(7, TWIST_CENTRING)
     weight[6] = 1.0
@@ -333,7 +374,7 @@ def _plan_twist(kin: _Kinematics, ik: IKSolver, sc: Scenario) -> _Nominal:
     if best is None:
         raise DemonstrationError(sc.name, "twist", "no IK path along the turn")
     _check_plan(sc, "twist", best[0], best[1])
-    return _Nominal(route, np.linspace(0.0, 1.0, NOMINAL_POINTS), best[2])
+    return _Nominal(route, np.linspace(0.0, 1.0, NOMINAL_POINTS), best[2]), best[0]
 
 
 def _check_plan(sc: Scenario, phase: str, margin: float, err: float) -> None:

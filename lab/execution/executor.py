@@ -58,6 +58,7 @@ class _Measured:
     end_error_m: float
     release_disturbance: float
     retimed: dict[str, float]
+    grips: tuple[dict[str, float], ...] = ()
 
 
 def execute(
@@ -156,6 +157,7 @@ def _run_phases(
     h_pre = scenario.task.pregrasp_height_m
     psi = kin.psi_ref
     grip_forces: list[float] = []
+    grips: list[_Grip] = []
     for i, seg in enumerate(segments):
         adv = world.object_advance()
         if i == 0:
@@ -164,10 +166,12 @@ def _run_phases(
         q_grip = kin.q(adv, psi)
         grip_forces.append(phases.close(run, scenario, q_grip, "close" if i == 0 else "regrip"))
         run.start_grip()
+        start = (world.object_angle(), world.object_advance())
         q_last, psi = phases.twist(
             run, kin, twist.profile, seg, warp=len(segments) > 1, lead=lead, psi=psi, q_grip=q_grip
         )
-        run.end_grip()
+        slip = run.end_grip()
+        grips.append(_Grip(start, (world.object_angle(), world.object_advance()), slip))
         phases.release(run, q_last, opening)
         if seg.turn_back_rad != 0.0:
             psi = phases.turn_back(run, kin, psi, seg.turn_back_rad)
@@ -183,7 +187,35 @@ def _run_phases(
         end_error_m=end_error_m,
         release_disturbance=abs(theta_end - theta_release),
         retimed=_retimed(approach_scale, twist),
+        grips=_grip_figures(grips, theta_end, scenario.turn_sign),
     )
+
+
+@dataclass(frozen=True)
+class _Grip:
+    """Object (angle rad, advance m) at a grip's start and end, and its peak |slip| [rad]."""
+
+    start: tuple[float, float]
+    end: tuple[float, float]
+    slip: float
+
+
+def _grip_figures(
+    grips: list[_Grip], theta_end: float, sign: float
+) -> tuple[dict[str, float], ...]:
+    """Each grip's turned angle, advance and slip, and the disturbance until the next grip."""
+    out = []
+    for i, g in enumerate(grips):
+        after = grips[i + 1].start[0] if i + 1 < len(grips) else theta_end
+        out.append(
+            {
+                "turned_deg": math.degrees(g.end[0] - g.start[0]) * sign,
+                "advance_mm": (g.end[1] - g.start[1]) * 1000.0,
+                "slip_deg": math.degrees(g.slip),
+                "regrasp_disturbance_deg": math.degrees(abs(after - g.end[0])),
+            }
+        )
+    return tuple(out)
 
 
 def _retimed(approach_scale: float, twist: TwistPlan) -> dict[str, float]:
@@ -199,6 +231,7 @@ def _figures(
 ) -> ExecutionFigures:
     """The runner's accounts and the phases' measurements as the report's figures."""
     r = run.r
+    choice = twist.segments.grasp_yaw
     return ExecutionFigures(
         executed=executed,
         plan_failures=twist.failures,
@@ -230,6 +263,8 @@ def _figures(
         joint_upper_deg=tuple(float(x) for x in np.degrees(r.upper)),
         phase_sim_time_s=dict(run.phase_time),
         retimed=dict(m.retimed),
+        grasp_yaw=None if choice is None else choice.as_dict(),
+        grips=m.grips,
     )
 
 

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from lab.check.twist import TwistPlan
+from lab.check.twist import TwistPlan, stroke_count
 from lab.models.objects import object_model
 from lab.scenario import Scenario
 
@@ -44,12 +44,14 @@ def ideal_twist(
 ) -> tuple[np.ndarray, np.ndarray]:
     """An ideal twist curve (what a perfect demonstrator would teach) for this object.
 
-    A minimum-jerk rotation by ``turn_deg`` (default: the task's) in the task's sense about the
+    A minimum-jerk rotation by ``turn_deg`` (default: one stroke of the task's turn,
+    :func:`lab.check.twist.stroke_count`) in the task's sense about the
     object axis, the TCP following the thread's advance, sampled like a demonstration.
     Returns ``t (m,)`` s and ``T (m,4,4)`` TCP poses in the base frame. For tests and benches
     that must not depend on the learner.
     """
-    turn = math.radians(scenario.task.turn_deg if turn_deg is None else turn_deg)
+    stroke = scenario.task.turn_deg / stroke_count(scenario)
+    turn = math.radians(stroke if turn_deg is None else turn_deg)
     t = np.arange(0.0, duration_s + 1e-9, sample_period_s)
     s = t / t[-1]
     phi = scenario.turn_sign * turn * (10 * s**3 - 15 * s**4 + 6 * s**5)

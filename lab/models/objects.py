@@ -36,6 +36,10 @@ FAUCET_STEM_RADIUS_M = 0.006
 #: A turn that ends within this of a hard end stop is at the stop, not past it [deg]; the
 #: simulated stop (``lab/sim/screw_thread.py``) counts an overshoot beyond it as passed.
 END_STOP_TOLERANCE_DEG = 0.5
+#: A stated grip yaw within this of a valid grip (a flat-on equivalent) is that grip [deg]:
+#: the squeezing pads turn the part onto its flats by that little; further off they close on
+#: corners or edges.
+GRIP_YAW_TOLERANCE_DEG = 2.0
 #: Fixture colours (RGBA strings as the URDF templates take them).
 GREY = "0.55 0.57 0.60 1"
 GLASS = "0.7 0.85 0.9 1"
@@ -136,6 +140,8 @@ class ObjectModel(ABC):
     symmetry_rad: ClassVar[float]
     #: Whether the part turns on a thread (a ``thread`` block is required) or on a bare stem.
     threaded: ClassVar[bool] = True
+    #: What the pads close on at grip yaw 0 and its equivalents (named in bad-input messages).
+    grip_faces: ClassVar[str] = "the part"
 
     _registry: ClassVar[dict[str, type[ObjectModel]]] = {}
 
@@ -145,6 +151,27 @@ class ObjectModel(ABC):
 
     def __init__(self, spec: Any) -> None:
         self.spec = spec
+
+    # -- grip yaws ----------------------------------------------------------------------------
+    def grip_yaw_problem(self, yaw_deg: float) -> str | None:
+        """Why a stated grip yaw puts the pads on no valid grip, or None.
+
+        Yaw 0 puts the pads on two faces (hex flats, the tab's sides); its symmetric
+        equivalents (every ``symmetry_rad``) are as good, anything else lands them on corners
+        or edges. A round part (``symmetry_rad == 0``) takes any yaw.
+        """
+        if self.symmetry_rad == 0.0:
+            return None
+        sym = math.degrees(self.symmetry_rad)
+        off = (yaw_deg + 0.5 * sym) % sym - 0.5 * sym
+        if abs(off) <= GRIP_YAW_TOLERANCE_DEG:
+            return None
+        half = round(180 / sym)
+        valid = ", ".join(f"{k * sym:g}" for k in range(1 - half, half + 1))
+        return (
+            f"a yaw that puts the pads on {self.grip_faces}: {valid} deg "
+            f"(each within {GRIP_YAW_TOLERANCE_DEG:g} deg), or none to let the lab choose"
+        )
 
     # -- data-sheet facts ---------------------------------------------------------------------
     @property
@@ -221,6 +248,7 @@ class Bolt(ObjectModel):
     kind = "bolt"
     part_name = "bolt_head"
     symmetry_rad = math.pi / 3.0
+    grip_faces = "two opposite hex flats"
 
     @property
     def iso(self) -> catalog.BoltSpec:
@@ -342,6 +370,7 @@ class Faucet(ObjectModel):
     kind = "faucet"
     part_name = "faucet_tab"
     symmetry_rad = math.pi
+    grip_faces = "the tab's two sides"
     threaded = False
     min_grip_bottom_m = catalog.FAUCET_STEM_HEIGHT_M
 

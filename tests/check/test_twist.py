@@ -11,6 +11,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from lab.check.twist import (
+    STROKE_MAX_DEG,
     WRIST_SPEED_FRACTION,
     TwistProfile,
     axis_kinematics,
@@ -18,6 +19,8 @@ from lab.check.twist import (
     end_stop_problem,
     plan_twist,
     profile_from_curve,
+    repeated,
+    stroke_count,
     wrist_limited,
 )
 from lab.execution import ideal_twist
@@ -101,7 +104,7 @@ def test_plan_time_a7_check(
 
 def test_regrasp_segments_cover_the_turn_and_turn_back_by_the_symmetry(ik: IKSolver) -> None:
     sc = scenario("bolt_m24_nylon", task={"turn_deg": 900.0})
-    profile = _profile(sc)
+    profile = _profile(sc, turn_deg=900.0)  # one long profile, split by A7's range alone
     res, kin = plan_twist(sc, ik, profile, q_pregrasp(sc, ik))
     assert res.feasible, res.reasons
     segs = res.segments
@@ -177,3 +180,50 @@ def test_check_twist_rejects_a_one_grip_cap_and_names_a7(ik: IKSolver) -> None:
     assert ok.time_scale == pytest.approx(rate / (WRIST_SPEED_FRACTION * math.pi), rel=1e-9)
     assert ok.time_scale > 1.0
     assert ok.profile.t[-1] == pytest.approx(ok.time_scale * learned.t[-1])
+
+
+@pytest.mark.parametrize(("turn", "strokes"), [(300, 1), (360, 1), (450, 2), (720, 3), (1080, 5)])
+def test_turns_beyond_one_motion_are_taught_in_equal_strokes(turn: float, strokes: int) -> None:
+    sc = scenario("bolt_m24_nylon", task={"turn_deg": float(turn)})
+    assert stroke_count(sc) == strokes
+    assert turn / strokes <= (360.0 if strokes == 1 else STROKE_MAX_DEG)
+
+
+def test_a_repeated_stroke_plans_one_grip_per_stroke(ik: IKSolver) -> None:
+    sc = scenario("bolt_m24_nylon", task={"turn_deg": 720.0})
+    stroke = _profile(sc)
+    assert math.degrees(abs(stroke.total)) == pytest.approx(240.0)
+    profile = repeated(stroke, 3)
+    assert math.degrees(abs(profile.total)) == pytest.approx(720.0)
+    assert np.all(np.diff(profile.t) > 0)
+    res, _ = plan_twist(sc, ik, profile, q_pregrasp(sc, ik), strokes=3)
+    assert res.feasible, res.reasons
+    assert res.regrasps == 2
+    for i, seg in enumerate(res.segments):
+        assert seg.angle1 - seg.angle0 == pytest.approx(stroke.total)
+        # each grip starts where a stroke starts: at rest
+        assert seg.t0 == pytest.approx(i * float(stroke.t[-1]))
+
+
+@pytest.mark.parametrize("stated", [None, 0.0, 60.0, -120.0])
+def test_the_grasp_yaw_is_the_equivalent_with_the_most_a7_room(
+    ik: IKSolver, stated: float | None
+) -> None:
+    sc = scenario("bolt_m24_nylon", task={"grasp_yaw_deg": stated})
+    res, kin = plan_twist(sc, ik, _profile(sc), q_pregrasp(sc, ik))
+    choice = res.grasp_yaw
+    assert choice is not None and choice.stated_deg == stated
+    assert (choice.used_deg - (stated or 0.0)) / 60.0 == pytest.approx(
+        round((choice.used_deg - (stated or 0.0)) / 60.0)
+    )
+    # no other equivalent leaves A7 more room for the stroke
+    lo = ik.robot.lower[6] + math.radians(sc.checks.joint_margin_deg)
+    hi = ik.robot.upper[6] - math.radians(sc.checks.joint_margin_deg)
+    turn = res.segments[0].angle1 - res.segments[0].angle0
+    best = -math.inf
+    for k in range(-6, 7):
+        start = kin.q7(res.segments[0].psi0 + k * math.pi / 3)
+        a, b = sorted((start, start - turn))
+        best = max(best, min(a - lo, hi - b))
+    assert math.radians(choice.a7_room_deg) == pytest.approx(best, abs=1e-9)
+    assert "most room" in choice.reason
