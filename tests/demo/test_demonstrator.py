@@ -4,14 +4,26 @@ glitch ground truth for the spike-removal recall/precision)."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from scipy.ndimage import median_filter
 from scipy.spatial.transform import Rotation
 
-from lab.demo.demonstrator import DemonstrationError, demonstrate
+from lab.check.twist import stroke_count
+from lab.demo.demonstrator import (
+    DemonstrationError,
+    _grip_shifts,
+    _Kinematics,
+    _plan_twist,
+    _plan_twist_at,
+    demonstrate,
+)
 from lab.learn.preprocess import remove_spikes
 from lab.paths import SCENARIO_DIR
+from lab.scenario import Scenario, load_scenario
+from lab.sim.ik import IKSolver
 
 SCENARIOS = sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
 
@@ -89,9 +101,10 @@ def test_taught_on_the_shifted_copy(name, scenario, default_demos):
         R = Rotation.from_quat(tw.quat_xyzw)
         axis = sc.T_base_object()[:3, 2]
         turned = np.degrees(np.sum((R[1:] * R[:-1].inv()).as_rotvec() @ axis))
-        assert turned == pytest.approx(sc.turn_sign * sc.task.turn_deg, abs=2.0)
+        stroke = sc.task.turn_deg / stroke_count(sc)  # one stroke beyond a full turn
+        assert turned == pytest.approx(sc.turn_sign * stroke, abs=2.0)
         advance = (tw.position[-1] - tw.position[0]) @ axis
-        assert advance == pytest.approx(sc.expected_advance_m, abs=tol)
+        assert advance == pytest.approx(sc.expected_advance_m / stroke_count(sc), abs=tol)
 
 
 def _band_amplitude(x: np.ndarray, dt: float, band: tuple[float, float]) -> float:
@@ -226,3 +239,24 @@ def test_too_large_a_turn_is_reported(scenario, small):
     sc = sc.model_copy(update={"task": sc.task.model_copy(update={"turn_deg": 600.0})})
     with pytest.raises(DemonstrationError, match="bottle_cap: twist"):
         demonstrate(small(sc), np.random.default_rng(0))
+
+
+def test_the_teacher_grips_at_a_symmetric_equivalent_that_fits() -> None:
+    """A stated yaw whose own grip leaves A7 no room for the turn is taught from an equivalent
+    (the hex every 60 deg), as the executor grips; the stated grip is tried first."""
+    sc = load_scenario(SCENARIO_DIR / "bolt_m20_nylon.yaml")
+    data = sc.model_dump()
+    data["task"]["grasp_yaw_deg"] = 60.0
+    sc60 = Scenario.model_validate(data)
+    shifts = _grip_shifts(sc60)
+    assert shifts[0] == 0.0 and len(shifts) == 6
+    assert all(abs(s / (math.pi / 3) - round(s / (math.pi / 3))) < 1e-9 for s in shifts)
+    ik = IKSolver()
+    try:
+        kin = _Kinematics(ik)
+        with pytest.raises(DemonstrationError):
+            _plan_twist_at(kin, ik, sc60, 0.0)
+        nominal = _plan_twist(kin, ik, sc60)
+        assert np.min(kin.margin(nominal.q)) >= 0.0
+    finally:
+        ik.close()
