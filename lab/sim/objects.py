@@ -31,8 +31,12 @@ from lab.scenario import Obstacle, Scenario
 #: Smallest principal inertia of a moving object link [kg m^2]; lighter heads misbehave with
 #: motors in PyBullet, so their inertias are clamped up to this.
 MIN_INERTIA = 5e-5
-#: Mass of the massless-in-spirit carriage link between the advance and turn joints [kg].
-CARRIAGE_MASS = 0.01
+#: Mass of the carriage link between the advance and turn joints [kg]. Not negligible on
+#: purpose: a 0.01 kg carriage between the fixed base and the head left the contact solve
+#: ill-conditioned, and on a tilted axis (15 deg) the pads' friction pushed the head 0.3-0.45 mm
+#: off the thread within 200 solver iterations (1000 iterations: 0.1 mm; a 1 kg carriage:
+#: 0.014 mm). It only ever moves along the axis, driven by the thread's 5000 N motor.
+CARRIAGE_MASS = 1.0
 #: Force limit of the prismatic thread joint [N]: far above any push the arm can make.
 AXIAL_FORCE_N = 5000.0
 #: Joint speed cap of the object [rad/s, m/s]. PyBullet clamps joint speeds to 100 by default
