@@ -234,11 +234,25 @@ def test_pose6_unwrapped_for_tool_down(default_demos):
         assert np.allclose(np.abs(p6[0, 3]), np.pi, atol=0.1)
 
 
-def test_too_large_a_turn_is_reported(scenario, small):
+def test_too_large_a_turn_is_reported(scenario, small, monkeypatch):
+    """A stroke beyond what the wrist can turn is named (taught in one motion on purpose)."""
+    monkeypatch.setattr("lab.check.twist.ONE_MOTION_MAX_DEG", 1e9)
     sc = scenario("bottle_cap")
     sc = sc.model_copy(update={"task": sc.task.model_copy(update={"turn_deg": 600.0})})
     with pytest.raises(DemonstrationError, match="bottle_cap: twist"):
         demonstrate(small(sc), np.random.default_rng(0))
+
+
+def test_a_long_turn_is_taught_as_one_stroke(scenario, small):
+    sc = scenario("bottle_cap")
+    sc = sc.model_copy(update={"task": sc.task.model_copy(update={"turn_deg": 600.0})})
+    assert stroke_count(sc) == 3
+    demos = demonstrate(small(sc), np.random.default_rng(0))
+    axis = sc.T_base_object()[:3, 2]
+    for tw in demos.twist:
+        R = Rotation.from_quat(tw.quat_xyzw)
+        turned = np.degrees(np.sum((R[1:] * R[:-1].inv()).as_rotvec() @ axis))
+        assert turned == pytest.approx(sc.turn_sign * 200.0, abs=2.0)
 
 
 def test_the_teacher_grips_at_a_symmetric_equivalent_that_fits() -> None:
