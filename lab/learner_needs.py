@@ -10,3 +10,15 @@ a bad file should not.
 #: takes (``lab.learn.twist.learn_twist``): its spike test fits local polynomials of degree
 #: ``window - 5`` and does nothing below 7 samples, so shorter data would pass uncleaned.
 MIN_DEMO_SAMPLES = 8
+
+#: The approach methods in the paper's order: the plain DMP (``none``) and the five potential
+#: fields. ``lab.learn.potentials.METHODS`` is this tuple; the scenario schema's
+#: ``expect.selected_method`` takes its values from here without importing the learner.
+METHODS: tuple[str, ...] = (
+    "none",
+    "point_static",
+    "point_dynamic",
+    "steering",
+    "volume_static",
+    "volume_dynamic",
+)

@@ -20,6 +20,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from lab import catalog
+from lab.learner_needs import METHODS
 from lab.models.objects import object_model
 from lab.scenario_yaml import DocumentError, read_document, shorten
 
@@ -572,9 +573,7 @@ class Expect(_Model):
         "checks.clearance_margin_m.",
     )
     selected_method: (
-        Literal[
-            "none", "point_static", "point_dynamic", "steering", "volume_static", "volume_dynamic"
-        ]
+        Literal[METHODS]  # type: ignore[valid-type]
         | None
     ) = Field(None, description="Pin the selected approach method; null: any feasible one.")
     regrasps: Whole(0, 20) | None = Field(

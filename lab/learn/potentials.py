@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lab.learn.arrays import as_array
+from lab.learner_needs import METHODS as LEARNER_METHODS
 from lab.models.superquadric import cube_directions, surface_points
 
 __all__ = [
@@ -49,14 +50,9 @@ __all__ = [
     "make_field",
 ]
 
-METHODS: tuple[str, ...] = (
-    "none",
-    "point_static",
-    "point_dynamic",
-    "steering",
-    "volume_static",
-    "volume_dynamic",
-)
+#: The approach methods, in the paper's order: the plain DMP and the five fields (the one list;
+#: it lives in the import-free lab.learner_needs so that the scenario schema can use it cheaply).
+METHODS: tuple[str, ...] = LEARNER_METHODS
 #: Every method but the plain DMP: the ones with a potential field and its hyperparameters.
 FIELD_METHODS: tuple[str, ...] = METHODS[1:]
 
