@@ -13,13 +13,20 @@ scenarios:                         # relative to this file's folder
   - ../scenarios/bolt_m20_steel.yaml
   - ../scenarios/bottle_cap.yaml
   - ../scenarios/faucet_obstacle.yaml
+  - ../scenarios/faucet_to_stop.yaml
+  - ../scenarios/bolt_m20_tilted.yaml
+  - ../scenarios/bolt_m24_720.yaml
+  - ../scenarios/bottle_cap_free_yaw.yaml
+  - ../scenarios/bolt_m24_steel_box.yaml
+  - ../scenarios/bolt_m30_nylon_lamp.yaml
+  # bolt_m24_weak_grip is left out: it must fail, so it says nothing about a skill's success rate
 seeds: 20                          # a count (drawn from 'seed') or a list of seeds
 
 perturbations: {}                  # none: every run is a nominal run
 plan: {kind: grid}
 
 budget:
-  max_runs: 140                    # a plan with more runs is refused
+  max_runs: 260                    # a plan with more runs is refused
   max_wall_s: null                 # no run starts after this many seconds (null: no limit)
 
 record: failures                   # keep the Rerun recording of failed runs only (all | none)
