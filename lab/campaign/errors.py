@@ -2,15 +2,12 @@
 
 from __future__ import annotations
 
-from pathlib import Path
+from lab.scenario import ScenarioError
 
 
-class CampaignError(ValueError):
-    """Bad campaign input: ``file: key.path: problem (got value; expected ...)``."""
+class CampaignError(ScenarioError):
+    """Bad campaign input: ``file: key.path: problem (got value; expected ...)``.
 
-    def __init__(self, file: str | Path, path: str, problem: str) -> None:
-        self.file = str(file)
-        self.path = path
-        self.problem = problem
-        where = f"{self.file}: {path}" if path else self.file
-        super().__init__(f"{where}: {problem}")
+    The scenario error's form and handling (one ``error:`` line, exit 2), under its own name so
+    that a caller can tell a bad campaign file from a bad scenario file it names.
+    """
