@@ -184,6 +184,205 @@ class _Evaluator:
         return out
 
 
+def _obstacle_pairs(model: RobotCollisionModel, scene: Scene) -> np.ndarray:
+    """(n, 2) robot-body/scene-body index pairs to check.
+
+    Every robot body against every scene body, except bodies no joint moves against the static
+    set-up (the base on its pedestal).
+    """
+    ob = [
+        (b, o)
+        for o, kind in enumerate(scene.kinds)
+        for b in range(len(model.bodies))
+        if not (kind == "static" and model.n_moving[b] == 0)
+    ]
+    return np.array(ob, dtype=int).reshape(-1, 2)
+
+
+class _Sweep:
+    """State of one clearance sweep: pairs, best exact obstacle distance, per-pair minima."""
+
+    def __init__(
+        self,
+        model: RobotCollisionModel,
+        scene: Scene,
+        ob_arr: np.ndarray,
+        sp: np.ndarray,
+        margin_m: float,
+        self_margin_m: float,
+    ) -> None:
+        self.model = model
+        self.ev = _Evaluator(model, scene)
+        self.rR = model.seg_radius
+        self.segO, self.rO = scene.segments()
+        self.pair_a = np.concatenate([ob_arr[:, 0], sp[:, 0]])
+        self.pair_b = np.concatenate([ob_arr[:, 1], sp[:, 1]])
+        self.n_ob, self.P = len(ob_arr), len(ob_arr) + len(sp)
+        self.is_self = np.arange(self.P) >= self.n_ob
+        self.margin_m = margin_m
+        self.self_margin_m = self_margin_m
+        self.near_self = self_margin_m + NEAR_M
+        self.best = math.inf  # smallest exact obstacle distance so far
+        self.pair_min = np.full(self.P, math.inf)
+        self.pair_s = np.zeros(self.P)
+
+    def _lower_bounds(
+        self, seg: np.ndarray, row: np.ndarray, a: np.ndarray, b: np.ndarray, o: np.ndarray
+    ) -> np.ndarray:
+        """Bounding-capsule lower bounds; ``o`` marks obstacle items, the rest are self pairs."""
+        rR, segO, rO = self.rR, self.segO, self.rO
+        lb = np.empty(len(a))
+        if np.any(o):
+            sa, so = seg[row[o], a[o]], segO[b[o]]
+            lb[o] = segment_distance(sa[:, 0], sa[:, 1], so[:, 0], so[:, 1]) - rR[a[o]] - rO[b[o]]
+        m = ~o
+        if np.any(m):
+            sa, sb = seg[row[m], a[m]], seg[row[m], b[m]]
+            lb[m] = segment_distance(sa[:, 0], sa[:, 1], sb[:, 0], sb[:, 1]) - rR[a[m]] - rR[b[m]]
+        return lb
+
+    def distances(
+        self, qs: np.ndarray, row: np.ndarray, pidx: np.ndarray, s: np.ndarray, force: bool = False
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """d̃ and exactness for (config row, pair) items; configs qs (n, 7) posed once."""
+        poses = self.model.body_poses(qs)  # (n, B, 4, 4)
+        seg = self.model.segments(poses)  # (n, B, 2, 3)
+        a, b = self.pair_a[pidx], self.pair_b[pidx]
+        o = ~self.is_self[pidx]
+        m = ~o
+        lb = self._lower_bounds(seg, row, a, b, o)
+        best = self.best
+        margin_m = self.margin_m
+        th = margin_m + NEAR_M if not math.isfinite(best) else max(margin_m + NEAR_M, best)
+        ex_o = o & (force | (lb < th))
+        ex_s = m & (force | (lb < self.near_self))
+        d = lb.copy()
+        if np.any(ex_o):
+            k = np.flatnonzero(ex_o)
+            d[k] = self.ev.obstacle(poses[row[k], a[k]], a[k], b[k])
+            self.best = min(best, float(d[k].min()))
+        if np.any(ex_s):
+            k = np.flatnonzero(ex_s)
+            d[k] = self.ev.self_pair(poses[row[k], a[k]], poses[row[k], b[k]], a[k], b[k])
+        exact = ex_o | ex_s
+        for k in np.flatnonzero(exact):
+            p = pidx[k]
+            if d[k] < self.pair_min[p]:
+                self.pair_min[p], self.pair_s[p] = d[k], s[k]
+        return d, exact
+
+    def sample_waypoints(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Distances (W, P) and exactness at the waypoints, every pair, minimum made exact."""
+        W, P, n_ob = len(q), self.P, self.n_ob
+        row = np.repeat(np.arange(W), P)
+        pidx = np.tile(np.arange(P), W)
+        d_all, e_all = self.distances(q, row, pidx, row.astype(float))
+        D, E = d_all.reshape(W, P), e_all.reshape(W, P)
+        # Make the minimum exact: mere lower bounds below the best exact value get queried, the
+        # smallest first, in small batches (usually one or two rounds).
+        while n_ob:
+            cand = ~E[:, :n_ob] & (D[:, :n_ob] < self.best)
+            if not np.any(cand):
+                break
+            r, c = np.nonzero(cand)
+            pick = np.argsort(D[r, c], kind="stable")[:EXACT_BATCH]
+            r, c = r[pick], c[pick]
+            rows_u, inv = np.unique(r, return_inverse=True)
+            dd, _ = self.distances(q[rows_u], inv, c, r.astype(float), True)
+            D[r, c], E[r, c] = dd, True
+        return D, E
+
+    def _obstacle_threshold(self, tol_m: float) -> float:
+        """Lower bound an obstacle interval must clear to count as decided."""
+        best = self.best
+        if best < 0.0:  # in collision already: decided, depth reported from the samples
+            return -math.inf
+        if best < self.margin_m:  # too close: only the exact minimum is still open
+            return best - tol_m
+        # decide the margin and find the exact minimum
+        return max(self.margin_m, best - tol_m)
+
+    def bisect_intervals(self, q: np.ndarray, D: np.ndarray, tol_m: float) -> int:
+        """Bisect waypoint intervals the bound cannot certify; returns the samples taken."""
+        W, P = len(q), self.P
+        is_self, pair_a, pair_b = self.is_self, self.pair_a, self.pair_b
+        k0 = np.repeat(np.arange(W - 1), P)
+        ip = np.tile(np.arange(P), W - 1)
+        s0, s1 = k0.astype(float), k0 + 1.0
+        q0, q1 = q[k0], q[k0 + 1]
+        d0, d1 = D[k0, ip], D[k0 + 1, ip]
+        Mw = self.model.sweep_bound(np.diff(q, axis=0))  # (W - 1, B): bound per interval
+        Mp = Mw[k0, pair_a[ip]] + np.where(
+            is_self[ip], Mw[k0, np.where(is_self[ip], pair_b[ip], 0)], 0
+        )
+        samples = W
+        while len(ip):
+            lo = 0.5 * (d0 + d1 - Mp)
+            th_ob = self._obstacle_threshold(tol_m)
+            th = np.where(is_self[ip], self.self_margin_m, th_ob)
+            need = (lo < th) & (Mp > tol_m)
+            if not np.any(need):
+                break
+            ip, s0, s1, q0, q1, d0, d1 = (x[need] for x in (ip, s0, s1, q0, q1, d0, d1))
+            Mp = np.tile(0.5 * Mp[need], 2)  # linear motion: each half moves half as far
+            sm = 0.5 * (s0 + s1)
+            qm = 0.5 * (q0 + q1)
+            uniq, inv = np.unique(sm, return_inverse=True)
+            first = np.zeros(len(uniq), dtype=int)
+            first[inv[::-1]] = np.arange(len(sm))[::-1]
+            dm, _ = self.distances(qm[first], inv, ip, sm)
+            samples += len(uniq)
+            ip = np.concatenate([ip, ip])
+            s0, s1 = np.concatenate([s0, sm]), np.concatenate([sm, s1])
+            q0, q1 = np.concatenate([q0, qm]), np.concatenate([qm, q1])
+            d0, d1 = np.concatenate([d0, dm]), np.concatenate([dm, d1])
+        return samples
+
+    def result(self, t: np.ndarray, scene: Scene, samples: int) -> ClearanceResult:
+        """Per-pair minima sorted by distance, and the overall obstacle minimum."""
+        W = len(t)
+        n_ob, P = self.n_ob, self.P
+        pair_a, pair_b, pair_min, pair_s = self.pair_a, self.pair_b, self.pair_min, self.pair_s
+        grid = np.arange(W, dtype=float)
+        names_r, names_s = self.model.body_names, scene.names
+
+        def pm(p: int, other: str) -> PairMinimum:
+            return PairMinimum(
+                names_r[pair_a[p]],
+                other,
+                float(pair_min[p]),
+                float(pair_s[p]),
+                float(np.interp(pair_s[p], grid, t)),
+            )
+
+        ob_pairs = sorted(
+            (pm(p, names_s[pair_b[p]]) for p in range(n_ob) if np.isfinite(pair_min[p])),
+            key=lambda x: x.distance_m,
+        )
+        self_found = sorted(
+            (
+                pm(p, names_r[pair_b[p]])
+                for p in range(n_ob, P)
+                if pair_min[p] <= self.self_margin_m
+            ),
+            key=lambda x: x.distance_m,
+        )
+        queries = self.ev.queries
+        if ob_pairs:
+            m0 = ob_pairs[0]
+            return ClearanceResult(
+                m0.distance_m,
+                m0.a,
+                m0.b,
+                m0.t_s,
+                tuple(ob_pairs),
+                tuple(self_found),
+                samples,
+                queries,
+            )
+        return ClearanceResult(None, None, None, None, (), tuple(self_found), samples, queries)
+
+
 def sweep_clearance(
     model: RobotCollisionModel,
     scene: Scene,
@@ -208,148 +407,11 @@ def sweep_clearance(
     t = np.asarray(t, dtype=float)
     q = np.asarray(q, dtype=float)
     W = len(q)
-    ev = _Evaluator(model, scene)
-    rR = model.seg_radius
-    segO, rO = scene.segments()
-    # Obstacle pairs: every robot body against every scene body, except bodies no joint moves
-    # against the static set-up (the base on its pedestal).
-    ob = [
-        (b, o)
-        for o, kind in enumerate(scene.kinds)
-        for b in range(len(model.bodies))
-        if not (kind == "static" and model.n_moving[b] == 0)
-    ]
-    ob_arr = np.array(ob, dtype=int).reshape(-1, 2)
+    ob_arr = _obstacle_pairs(model, scene)
     sp = np.array(self_pairs, dtype=int).reshape(-1, 2)
-    pair_a = np.concatenate([ob_arr[:, 0], sp[:, 0]])
-    pair_b = np.concatenate([ob_arr[:, 1], sp[:, 1]])
-    n_ob, P = len(ob_arr), len(ob_arr) + len(sp)
-    is_self = np.arange(P) >= n_ob
-    if P == 0 or W == 0:
+    if len(ob_arr) + len(sp) == 0 or W == 0:
         return ClearanceResult(None, None, None, None, (), (), W, 0)
-    near_self = self_margin_m + NEAR_M
-    state = {"best": math.inf}  # smallest exact obstacle distance so far
-    pair_min = np.full(P, math.inf)
-    pair_s = np.zeros(P)
-
-    def distances(
-        qs: np.ndarray, row: np.ndarray, pidx: np.ndarray, s: np.ndarray, force: bool = False
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """d̃ and exactness for (config row, pair) items; configs qs (n, 7) posed once."""
-        poses = model.body_poses(qs)  # (n, B, 4, 4)
-        seg = model.segments(poses)  # (n, B, 2, 3)
-        a, b = pair_a[pidx], pair_b[pidx]
-        lb = np.empty(len(pidx))
-        o = ~is_self[pidx]
-        if np.any(o):
-            sa, so = seg[row[o], a[o]], segO[b[o]]
-            lb[o] = segment_distance(sa[:, 0], sa[:, 1], so[:, 0], so[:, 1]) - rR[a[o]] - rO[b[o]]
-        m = ~o
-        if np.any(m):
-            sa, sb = seg[row[m], a[m]], seg[row[m], b[m]]
-            lb[m] = segment_distance(sa[:, 0], sa[:, 1], sb[:, 0], sb[:, 1]) - rR[a[m]] - rR[b[m]]
-        best = state["best"]
-        th = margin_m + NEAR_M if not math.isfinite(best) else max(margin_m + NEAR_M, best)
-        ex_o = o & (force | (lb < th))
-        ex_s = m & (force | (lb < near_self))
-        d = lb.copy()
-        if np.any(ex_o):
-            k = np.flatnonzero(ex_o)
-            d[k] = ev.obstacle(poses[row[k], a[k]], a[k], b[k])
-            state["best"] = min(best, float(d[k].min()))
-        if np.any(ex_s):
-            k = np.flatnonzero(ex_s)
-            d[k] = ev.self_pair(poses[row[k], a[k]], poses[row[k], b[k]], a[k], b[k])
-        exact = ex_o | ex_s
-        for k in np.flatnonzero(exact):
-            p = pidx[k]
-            if d[k] < pair_min[p]:
-                pair_min[p], pair_s[p] = d[k], s[k]
-        return d, exact
-
-    # Samples at the waypoints, every pair.
-    row = np.repeat(np.arange(W), P)
-    pidx = np.tile(np.arange(P), W)
-    d_all, e_all = distances(q, row, pidx, row.astype(float))
-    D, E = d_all.reshape(W, P), e_all.reshape(W, P)
-    # Make the minimum exact: mere lower bounds below the best exact value get queried, the
-    # smallest first, in small batches (usually one or two rounds).
-    while n_ob:
-        cand = ~E[:, :n_ob] & (D[:, :n_ob] < state["best"])
-        if not np.any(cand):
-            break
-        r, c = np.nonzero(cand)
-        pick = np.argsort(D[r, c], kind="stable")[:EXACT_BATCH]
-        r, c = r[pick], c[pick]
-        rows_u, inv = np.unique(r, return_inverse=True)
-        dd, _ = distances(q[rows_u], inv, c, r.astype(float), True)
-        D[r, c], E[r, c] = dd, True
-    # Intervals between waypoints, per pair; bisect those the bound cannot certify.
-    k0 = np.repeat(np.arange(W - 1), P)
-    ip = np.tile(np.arange(P), W - 1)
-    s0, s1 = k0.astype(float), k0 + 1.0
-    q0, q1 = q[k0], q[k0 + 1]
-    d0, d1 = D[k0, ip], D[k0 + 1, ip]
-    Mw = model.sweep_bound(np.diff(q, axis=0))  # (W - 1, B): bound per waypoint interval
-    Mp = Mw[k0, pair_a[ip]] + np.where(is_self[ip], Mw[k0, np.where(is_self[ip], pair_b[ip], 0)], 0)
-    samples = W
-    while len(ip):
-        lo = 0.5 * (d0 + d1 - Mp)
-        best = state["best"]
-        if best < 0.0:  # in collision already: decided, depth reported from the samples
-            th_ob = -math.inf
-        elif best < margin_m:  # too close: only the exact minimum is still open
-            th_ob = best - tol_m
-        else:  # decide the margin and find the exact minimum
-            th_ob = max(margin_m, best - tol_m)
-        th = np.where(is_self[ip], self_margin_m, th_ob)
-        need = (lo < th) & (Mp > tol_m)
-        if not np.any(need):
-            break
-        ip, s0, s1, q0, q1, d0, d1 = (x[need] for x in (ip, s0, s1, q0, q1, d0, d1))
-        Mp = np.tile(0.5 * Mp[need], 2)  # linear motion: each half moves half as far
-        sm = 0.5 * (s0 + s1)
-        qm = 0.5 * (q0 + q1)
-        uniq, inv = np.unique(sm, return_inverse=True)
-        first = np.zeros(len(uniq), dtype=int)
-        first[inv[::-1]] = np.arange(len(sm))[::-1]
-        dm, _ = distances(qm[first], inv, ip, sm)
-        samples += len(uniq)
-        ip = np.concatenate([ip, ip])
-        s0, s1 = np.concatenate([s0, sm]), np.concatenate([sm, s1])
-        q0, q1 = np.concatenate([q0, qm]), np.concatenate([qm, q1])
-        d0, d1 = np.concatenate([d0, dm]), np.concatenate([dm, d1])
-
-    grid = np.arange(W, dtype=float)
-    names_r, names_s = model.body_names, scene.names
-
-    def pm(p: int, other: str) -> PairMinimum:
-        return PairMinimum(
-            names_r[pair_a[p]],
-            other,
-            float(pair_min[p]),
-            float(pair_s[p]),
-            float(np.interp(pair_s[p], grid, t)),
-        )
-
-    ob_pairs = sorted(
-        (pm(p, names_s[pair_b[p]]) for p in range(n_ob) if np.isfinite(pair_min[p])),
-        key=lambda x: x.distance_m,
-    )
-    self_found = sorted(
-        (pm(p, names_r[pair_b[p]]) for p in range(n_ob, P) if pair_min[p] <= self_margin_m),
-        key=lambda x: x.distance_m,
-    )
-    if ob_pairs:
-        m0 = ob_pairs[0]
-        return ClearanceResult(
-            m0.distance_m,
-            m0.a,
-            m0.b,
-            m0.t_s,
-            tuple(ob_pairs),
-            tuple(self_found),
-            samples,
-            ev.queries,
-        )
-    return ClearanceResult(None, None, None, None, (), tuple(self_found), samples, ev.queries)
+    sweep = _Sweep(model, scene, ob_arr, sp, margin_m, self_margin_m)
+    D, _ = sweep.sample_waypoints(q)
+    samples = sweep.bisect_intervals(q, D, tol_m)
+    return sweep.result(t, scene, samples)
