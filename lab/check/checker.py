@@ -36,7 +36,7 @@ from lab.check.limits import (
     over_limit,
     speed_time_scale,
 )
-from lab.check.path_ik import ObstacleAvoidance, solve_paths
+from lab.check.path_ik import ObstacleAvoidance, PathIK, solve_paths
 from lab.check.scene import build_scene
 from lab.models.robot import robot_description
 
@@ -362,8 +362,6 @@ def _check_branch(
 ) -> dict[str, CandidateCheck]:
     """IK and every check of ``methods`` (rows of ``P_arr``) from the start postures ``q0``."""
     checks = ctx.scenario.checks
-    W = int(checks.waypoints)
-    margin = ctx.margin
     sol = solve_paths(
         ctx.model,
         P_arr,
@@ -377,82 +375,115 @@ def _check_branch(
     margin_rad = math.radians(checks.joint_margin_deg)
     out: dict[str, CandidateCheck] = {}
     for k, mth in enumerate(methods):
-        c = candidates[mth]
-        q = sol.q[k]
-        t = tw[k]
-        reasons: list[str] = []
-        pos_res, ori_res = sol.position_residual_m[k], sol.orientation_residual_rad[k]
-        miss = (pos_res > checks.ik_tolerance_m) | (ori_res > IK_ORIENTATION_TOL_RAD)
-        reachable = not bool(np.any(miss))
-        if not reachable:
-            i = int(np.argmax(np.where(miss, pos_res + 0.1 * ori_res, -np.inf)))
-            reasons.append(
-                f"out of reach: IK misses the TCP pose by {pos_res[i] * 1000:.2f} mm / "
-                f"{math.degrees(ori_res[i]):.2f}° at t = {t[i]:.2f} s (tolerance "
-                f"{checks.ik_tolerance_m * 1000:g} mm, {math.degrees(IK_ORIENTATION_TOL_RAD):.2f}°;"
-                f" {int(np.count_nonzero(miss))} of {W} waypoints)"
-            )
-        t, lim, retimed_by = _timed_within_speeds(t, q, ctx.limits, margin_rad)
-        reasons.extend(lim.reasons)
-        end_max = float(ctx.scenario.expect.end_error_max_pct)
-        reaches_goal = not over_limit(float(c.end_error_pct), end_max)
-        if not reaches_goal:
-            reasons.append(
-                f"does not reach its goal: the planned path settles "
-                f"{float(c.end_error_pct):.2f} % of the approach length short of the pre-grasp "
-                f"(> {end_max:g} % allowed, expect.end_error_max_pct)"
-            )
-        cr = sweep_clearance(
-            ctx.model,
-            ctx.scene,
-            t,
-            q,
-            margin,
-            self_pairs=ctx.pairs,
-            self_margin_m=SELF_MARGIN_M,
-            tol_m=TOL_M,
-        )
-        collision_free = cr.min_clearance_m is None or cr.min_clearance_m >= margin
-        self_free = not cr.self_pairs
-        reasons.extend(_clearance_reasons(cr, margin, ctx.kinds))
-        geometric = (
-            reachable and lim.within_limits and lim.continuous and collision_free and self_free
-        )
-        feasible = (
-            geometric and reaches_goal and lim.within_speed_limits and lim.within_accel_limits
-        )
-        out[mth] = CandidateCheck(
-            method=mth,
-            t=t,
-            q=q,
-            ik_max_residual_m=float(pos_res.max()),
-            within_limits=lim.within_limits,
-            collision_free=collision_free,
-            self_collision_free=self_free,
-            reachable=reachable,
-            min_clearance_m=cr.min_clearance_m,
-            min_clearance_link=cr.min_body,
-            min_clearance_obstacle=cr.min_obstacle,
-            min_clearance_time_s=cr.min_time_s,
-            peak_speed_ratio=lim.peak_speed_ratio,
-            feasible=feasible,
-            reasons=reasons,
-            error_m=float(c.error_m),
-            max_error_m=float(c.max_error_m),
-            end_error_pct=float(c.end_error_pct),
-            within_speed_limits=lim.within_speed_limits,
-            continuous=lim.continuous,
-            ik_max_orientation_residual_rad=float(ori_res.max()),
-            ik_fallbacks=int(sol.fallbacks[k]),
-            peak_accel_rad_s2=lim.peak_accel_rad_s2,
-            max_joint_step_deg=math.degrees(lim.max_step_rad),
-            clearance_samples=cr.samples,
-            distance_queries=cr.queries,
-            start_branch=branch,
-            retimed_by=retimed_by,
-            reaches_goal=reaches_goal,
-        )
+        out[mth] = _check_solved(ctx, mth, candidates[mth], sol, k, tw[k], branch, margin_rad)
     return out
+
+
+def _reach_reason(
+    checks: Any, pos_res: np.ndarray, ori_res: np.ndarray, t: np.ndarray
+) -> tuple[bool, str | None]:
+    """Whether IK met the TCP pose at every waypoint, and the reason naming the worst miss."""
+    W = int(checks.waypoints)
+    miss = (pos_res > checks.ik_tolerance_m) | (ori_res > IK_ORIENTATION_TOL_RAD)
+    reachable = not bool(np.any(miss))
+    if reachable:
+        return True, None
+    i = int(np.argmax(np.where(miss, pos_res + 0.1 * ori_res, -np.inf)))
+    return False, (
+        f"out of reach: IK misses the TCP pose by {pos_res[i] * 1000:.2f} mm / "
+        f"{math.degrees(ori_res[i]):.2f}° at t = {t[i]:.2f} s (tolerance "
+        f"{checks.ik_tolerance_m * 1000:g} mm, {math.degrees(IK_ORIENTATION_TOL_RAD):.2f}°;"
+        f" {int(np.count_nonzero(miss))} of {W} waypoints)"
+    )
+
+
+def _goal_reason(ctx: _Context, c: Any) -> tuple[bool, str | None]:
+    """Whether the planned path settles at the pre-grasp within the allowed end error."""
+    end_max = float(ctx.scenario.expect.end_error_max_pct)
+    if not over_limit(float(c.end_error_pct), end_max):
+        return True, None
+    return False, (
+        f"does not reach its goal: the planned path settles "
+        f"{float(c.end_error_pct):.2f} % of the approach length short of the pre-grasp "
+        f"(> {end_max:g} % allowed, expect.end_error_max_pct)"
+    )
+
+
+def _sweep(ctx: _Context, t: np.ndarray, q: np.ndarray) -> ClearanceResult:
+    """Certified clearance of one timed joint path against the scene and itself."""
+    return sweep_clearance(
+        ctx.model,
+        ctx.scene,
+        t,
+        q,
+        ctx.margin,
+        self_pairs=ctx.pairs,
+        self_margin_m=SELF_MARGIN_M,
+        tol_m=TOL_M,
+    )
+
+
+def _check_solved(
+    ctx: _Context,
+    mth: str,
+    c: Any,
+    sol: PathIK,
+    k: int,
+    t: np.ndarray,
+    branch: int,
+    margin_rad: float,
+) -> CandidateCheck:
+    """Reach, limits, goal and clearance checks of one candidate's IK solution (row ``k``)."""
+    checks = ctx.scenario.checks
+    margin = ctx.margin
+    q = sol.q[k]
+    reasons: list[str] = []
+    pos_res, ori_res = sol.position_residual_m[k], sol.orientation_residual_rad[k]
+    reachable, why = _reach_reason(checks, pos_res, ori_res, t)
+    if why is not None:
+        reasons.append(why)
+    t, lim, retimed_by = _timed_within_speeds(t, q, ctx.limits, margin_rad)
+    reasons.extend(lim.reasons)
+    reaches_goal, why = _goal_reason(ctx, c)
+    if why is not None:
+        reasons.append(why)
+    cr = _sweep(ctx, t, q)
+    collision_free = cr.min_clearance_m is None or cr.min_clearance_m >= margin
+    self_free = not cr.self_pairs
+    reasons.extend(_clearance_reasons(cr, margin, ctx.kinds))
+    geometric = reachable and lim.within_limits and lim.continuous and collision_free and self_free
+    feasible = geometric and reaches_goal and lim.within_speed_limits and lim.within_accel_limits
+    return CandidateCheck(
+        method=mth,
+        t=t,
+        q=q,
+        ik_max_residual_m=float(pos_res.max()),
+        within_limits=lim.within_limits,
+        collision_free=collision_free,
+        self_collision_free=self_free,
+        reachable=reachable,
+        min_clearance_m=cr.min_clearance_m,
+        min_clearance_link=cr.min_body,
+        min_clearance_obstacle=cr.min_obstacle,
+        min_clearance_time_s=cr.min_time_s,
+        peak_speed_ratio=lim.peak_speed_ratio,
+        feasible=feasible,
+        reasons=reasons,
+        error_m=float(c.error_m),
+        max_error_m=float(c.max_error_m),
+        end_error_pct=float(c.end_error_pct),
+        within_speed_limits=lim.within_speed_limits,
+        continuous=lim.continuous,
+        ik_max_orientation_residual_rad=float(ori_res.max()),
+        ik_fallbacks=int(sol.fallbacks[k]),
+        peak_accel_rad_s2=lim.peak_accel_rad_s2,
+        max_joint_step_deg=math.degrees(lim.max_step_rad),
+        clearance_samples=cr.samples,
+        distance_queries=cr.queries,
+        start_branch=branch,
+        retimed_by=retimed_by,
+        reaches_goal=reaches_goal,
+    )
 
 
 def _timed_within_speeds(
