@@ -33,7 +33,7 @@ import numpy as np
 
 from lab.learn.arrays import as_array
 from lab.learn.dtw import align_to_reference
-from lab.learn.gmm import N_INIT, _rng, select_by_bic
+from lab.learn.gmm import N_INIT, GaussianMixtureModel, _rng, select_by_bic
 from lab.learn.preprocess import equidistant_delete, remove_spikes, unwrap_angles
 from lab.learn.regression import gmr
 from lab.learner_needs import MIN_DEMO_SAMPLES
@@ -129,6 +129,71 @@ class TwistSkill:
             raise ValueError(f"TwistSkill.from_dict: missing field {e.args[0]!r}") from e
 
 
+def _clean_demos(
+    demos: Sequence[np.ndarray], spike_window: int, spike_sigmas: float
+) -> tuple[list[np.ndarray], int]:
+    """Unwrapped, spike-free demonstrations on one 2 pi branch, and how many samples changed."""
+    clean, n_out = [], 0
+    for d in demos:
+        u = unwrap_angles(d, columns=slice(3, 6))
+        res = remove_spikes(u, window=spike_window, n_sigmas=spike_sigmas)
+        clean.append(res.X)
+        n_out += res.n_replaced
+    # keep the unwrapped angles of all demonstrations on the same 2 pi branch as the first
+    ref0 = clean[0][0, 3:6]
+    for c in clean[1:]:
+        c[:, 3:6] -= 2 * np.pi * np.round((c[0, 3:6] - ref0) / (2 * np.pi))
+    return clean, n_out
+
+
+def _fit_gmr(
+    aligned: Sequence[np.ndarray],
+    t: np.ndarray,
+    k_max: int,
+    gen: np.random.Generator,
+    n_init: int,
+) -> tuple[GaussianMixtureModel, dict[int, float], np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """GMM chosen by BIC on standardised (t, pose) data; GMR mean and covariance over ``t``.
+
+    Returns the model, the BIC curve, mean (L, 6), cov (L, 6, 6) and the scaling (mu, sd).
+    """
+    data = np.concatenate([np.column_stack([t, a]) for a in aligned], axis=0)
+    mu, sd = data.mean(axis=0), data.std(axis=0)
+    sd = np.where(sd > 1e-12, sd, 1.0)
+    Z = (data - mu) / sd
+    model, curve = select_by_bic(Z, k_max=k_max, rng=gen, n_init=n_init)
+    m_z, c_z = gmr(model, (t - mu[0]) / sd[0], in_idx=[0])
+    mean = m_z * sd[1:] + mu[1:]
+    cov = c_z * np.outer(sd[1:], sd[1:])[None]
+    return model, curve, mean, cov, mu, sd
+
+
+def _end_correction(aligned: Sequence[np.ndarray], avg: np.ndarray, mean: np.ndarray) -> np.ndarray:
+    """(2, 6) start and end offsets of the demonstrations' average from the GMR curve."""
+    end_correction = np.stack([avg[0] - mean[0], avg[-1] - mean[-1]])
+    # Correct only a bias the demonstrations can tell from their own scatter (3 standard
+    # errors of the mean): elsewhere the anchor would only add the mean's noise at the ends.
+    ends = np.stack([np.stack([a[0], a[-1]]) for a in aligned])  # (N, 2, 6)
+    stderr = ends.std(axis=0) / np.sqrt(len(aligned))
+    return np.where(np.abs(end_correction) > 3.0 * stderr, end_correction, 0.0)
+
+
+def _smoothness_stats(
+    aligned: Sequence[np.ndarray], avg: np.ndarray, mean: np.ndarray
+) -> dict[str, dict[str, np.ndarray]]:
+    """Smoothness of the raw demonstrations (averaged), their mean and the GMR curve."""
+    raw_stats = [smoothness(a) for a in aligned]
+    s_mean, s_gmr = smoothness(avg), smoothness(mean)
+    return {
+        m: {
+            "raw": np.mean([r[m] for r in raw_stats], axis=0),
+            "mean": s_mean[m],
+            "gmr": s_gmr[m],
+        }
+        for m in ("peak_to_peak", "variance", "jerk")
+    }
+
+
 def learn_twist(
     demos: Sequence[np.ndarray],
     dt: float = 0.1,
@@ -169,47 +234,17 @@ def learn_twist(
     L = min(d.shape[0] for d in demos) if length is None else int(length)
     if L < MIN_SAMPLES or min(d.shape[0] for d in demos) < L:
         raise ValueError(f"length must be in [{MIN_SAMPLES}, shortest demo], got {length}")
-    clean, n_out = [], 0
-    for d in demos:
-        u = unwrap_angles(d, columns=slice(3, 6))
-        res = remove_spikes(u, window=spike_window, n_sigmas=spike_sigmas)
-        clean.append(res.X)
-        n_out += res.n_replaced
-    # keep the unwrapped angles of all demonstrations on the same 2 pi branch as the first
-    ref0 = clean[0][0, 3:6]
-    for c in clean[1:]:
-        c[:, 3:6] -= 2 * np.pi * np.round((c[0, 3:6] - ref0) / (2 * np.pi))
+    clean, n_out = _clean_demos(demos, spike_window, spike_sigmas)
     cut = [equidistant_delete(c, L) for c in clean]
     aligned = align_to_reference(cut, window=dtw_window, n_iter=dtw_iter)
     t = np.arange(L) * dt
-    data = np.concatenate([np.column_stack([t, a]) for a in aligned], axis=0)
-    mu, sd = data.mean(axis=0), data.std(axis=0)
-    sd = np.where(sd > 1e-12, sd, 1.0)
-    Z = (data - mu) / sd
-    model, curve = select_by_bic(Z, k_max=k_max, rng=gen, n_init=n_init)
-    m_z, c_z = gmr(model, (t - mu[0]) / sd[0], in_idx=[0])
-    mean = m_z * sd[1:] + mu[1:]
-    cov = c_z * np.outer(sd[1:], sd[1:])[None]
+    model, curve, mean, cov, mu, sd = _fit_gmr(aligned, t, k_max, gen, n_init)
     avg = np.mean(aligned, axis=0)
-    end_correction = np.stack([avg[0] - mean[0], avg[-1] - mean[-1]])
-    # Correct only a bias the demonstrations can tell from their own scatter (3 standard
-    # errors of the mean): elsewhere the anchor would only add the mean's noise at the ends.
-    ends = np.stack([np.stack([a[0], a[-1]]) for a in aligned])  # (N, 2, 6)
-    stderr = ends.std(axis=0) / np.sqrt(len(aligned))
-    end_correction = np.where(np.abs(end_correction) > 3.0 * stderr, end_correction, 0.0)
+    end_correction = _end_correction(aligned, avg, mean)
     if anchor_ends:
         s = (t / t[-1])[:, None]
         mean = mean + (1.0 - s) * end_correction[0] + s * end_correction[1]
-    raw_stats = [smoothness(a) for a in aligned]
-    s_mean, s_gmr = smoothness(avg), smoothness(mean)
-    stats = {
-        m: {
-            "raw": np.mean([r[m] for r in raw_stats], axis=0),
-            "mean": s_mean[m],
-            "gmr": s_gmr[m],
-        }
-        for m in ("peak_to_peak", "variance", "jerk")
-    }
+    stats = _smoothness_stats(aligned, avg, mean)
     gmm_d = model.to_dict()
     gmm_d["scale_mean"] = mu.tolist()
     gmm_d["scale_std"] = sd.tolist()
