@@ -110,6 +110,77 @@ def joint_rates(t: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return qd, qdd
 
 
+def _position_reasons(
+    t: np.ndarray, q: np.ndarray, limits: JointLimits, margin_rad: float
+) -> list[str]:
+    """One reason per joint that leaves its range shrunk by ``margin_rad`` (worst sample)."""
+    reasons: list[str] = []
+    lo = limits.lower + margin_rad
+    hi = limits.upper - margin_rad
+    m_deg = math.degrees(margin_rad)
+    for j, name in enumerate(limits.names):
+        over = q[:, j] - hi[j]
+        under = lo[j] - q[:, j]
+        excess = np.maximum(over, under)
+        k = int(np.argmax(excess))
+        if excess[k] > 0:
+            side = limits.upper[j] if over[k] >= under[k] else limits.lower[j]
+            sign = "−" if side > 0 else "+"
+            reasons.append(
+                f"{name} at {math.degrees(q[k, j]):.1f}° exceeds {math.degrees(side):.0f}° "
+                f"{sign} {m_deg:g}° margin at t = {t[k]:.2f} s"
+            )
+    return reasons
+
+
+def _jump_reason(
+    t: np.ndarray, q: np.ndarray, limits: JointLimits, jump_rad: float
+) -> tuple[float, str | None]:
+    """Largest joint step between waypoints, and the reason when it is a branch change."""
+    steps = np.abs(np.diff(q, axis=0)) if len(q) > 1 else np.zeros((0, q.shape[1]))
+    max_step = float(steps.max(initial=0.0))
+    if max_step <= jump_rad:
+        return max_step, None
+    k, j = np.unravel_index(int(np.argmax(steps)), steps.shape)
+    return max_step, (
+        f"IK jumps by {math.degrees(steps[k, j]):.1f}° in {limits.names[j]} between "
+        f"t = {t[k]:.2f} s and {t[k + 1]:.2f} s (> {math.degrees(jump_rad):g}°: a branch "
+        f"change)"
+    )
+
+
+def _speed_reasons(t: np.ndarray, qd: np.ndarray, limits: JointLimits) -> tuple[float, list[str]]:
+    """Peak speed ratio over all joints, and one reason per joint over its speed limit."""
+    reasons: list[str] = []
+    ratio = np.abs(qd) / limits.max_speed
+    peak = float(ratio.max(initial=0.0))
+    for j, name in enumerate(limits.names):
+        k = int(np.argmax(ratio[:, j]))
+        if over_limit(ratio[k, j], 1.0):
+            slow = ratio[:, j] > 1.0 + LIMIT_TOLERANCE
+            reasons.append(
+                f"{name} at {math.degrees(abs(qd[k, j])):.1f}°/s exceeds "
+                f"{math.degrees(limits.max_speed[j]):.0f}°/s at t = {t[k]:.2f} s "
+                f"(too fast for {np.count_nonzero(slow)} of {len(t)} waypoints)"
+            )
+    return peak, reasons
+
+
+def _accel_reasons(t: np.ndarray, qdd: np.ndarray, limits: JointLimits) -> list[str]:
+    """One reason per joint over its acceleration limit (none when no limits are given)."""
+    reasons: list[str] = []
+    if limits.max_accel is not None:
+        aratio = np.abs(qdd) / limits.max_accel
+        for j, name in enumerate(limits.names):
+            k = int(np.argmax(aratio[:, j]))
+            if over_limit(aratio[k, j], 1.0):
+                reasons.append(
+                    f"{name} accelerates at {math.degrees(abs(qdd[k, j])):.0f}°/s² "
+                    f"(> {math.degrees(limits.max_accel[j]):.0f}°/s²) at t = {t[k]:.2f} s"
+                )
+    return reasons
+
+
 def check_limits(
     t: np.ndarray,
     q: np.ndarray,
@@ -120,60 +191,21 @@ def check_limits(
     """Check a timed joint path: t (n,) s, q (n, 7) rad, position margin inside each limit."""
     t = np.asarray(t, dtype=float)
     q = np.asarray(q, dtype=float)
-    reasons: list[str] = []
-    lo = limits.lower + margin_rad
-    hi = limits.upper - margin_rad
-    within = True
-    m_deg = math.degrees(margin_rad)
-    for j, name in enumerate(limits.names):
-        over = q[:, j] - hi[j]
-        under = lo[j] - q[:, j]
-        excess = np.maximum(over, under)
-        k = int(np.argmax(excess))
-        if excess[k] > 0:
-            within = False
-            side = limits.upper[j] if over[k] >= under[k] else limits.lower[j]
-            sign = "−" if side > 0 else "+"
-            reasons.append(
-                f"{name} at {math.degrees(q[k, j]):.1f}° exceeds {math.degrees(side):.0f}° "
-                f"{sign} {m_deg:g}° margin at t = {t[k]:.2f} s"
-            )
-    steps = np.abs(np.diff(q, axis=0)) if len(q) > 1 else np.zeros((0, q.shape[1]))
-    max_step = float(steps.max(initial=0.0))
-    continuous = max_step <= jump_rad
-    if not continuous:
-        k, j = np.unravel_index(int(np.argmax(steps)), steps.shape)
-        reasons.append(
-            f"IK jumps by {math.degrees(steps[k, j]):.1f}° in {limits.names[j]} between "
-            f"t = {t[k]:.2f} s and {t[k + 1]:.2f} s (> {math.degrees(jump_rad):g}°: a branch "
-            f"change)"
-        )
+    reasons = _position_reasons(t, q, limits, margin_rad)
+    within = not reasons
+    max_step, jump = _jump_reason(t, q, limits, jump_rad)
+    continuous = jump is None
+    if jump is not None:
+        reasons.append(jump)
     if len(t) >= 3:
         qd, qdd = joint_rates(t, q)
     else:
         qd = qdd = np.zeros_like(q)
-    ratio = np.abs(qd) / limits.max_speed
-    peak = float(ratio.max(initial=0.0))
+    peak, speed = _speed_reasons(t, qd, limits)
     fast = over_limit(peak, 1.0)
-    for j, name in enumerate(limits.names):
-        k = int(np.argmax(ratio[:, j]))
-        if over_limit(ratio[k, j], 1.0):
-            slow = ratio[:, j] > 1.0 + LIMIT_TOLERANCE
-            reasons.append(
-                f"{name} at {math.degrees(abs(qd[k, j])):.1f}°/s exceeds "
-                f"{math.degrees(limits.max_speed[j]):.0f}°/s at t = {t[k]:.2f} s "
-                f"(too fast for {np.count_nonzero(slow)} of {len(t)} waypoints)"
-            )
+    reasons.extend(speed)
     peak_acc = float(np.abs(qdd).max(initial=0.0))
-    acc_ok = True
-    if limits.max_accel is not None:
-        aratio = np.abs(qdd) / limits.max_accel
-        for j, name in enumerate(limits.names):
-            k = int(np.argmax(aratio[:, j]))
-            if over_limit(aratio[k, j], 1.0):
-                acc_ok = False
-                reasons.append(
-                    f"{name} accelerates at {math.degrees(abs(qdd[k, j])):.0f}°/s² "
-                    f"(> {math.degrees(limits.max_accel[j]):.0f}°/s²) at t = {t[k]:.2f} s"
-                )
+    accel = _accel_reasons(t, qdd, limits)
+    acc_ok = not accel
+    reasons.extend(accel)
     return LimitReport(within, not fast, acc_ok, continuous, peak, peak_acc, max_step, reasons)
