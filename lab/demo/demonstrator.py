@@ -440,6 +440,54 @@ def _draw_hand(rng: np.random.Generator, d: Demonstrator, route: _Route) -> _Han
     return _Hand(n, substeps, dt, prog.s, dev + drift, tremor, glitch_offsets, truth)
 
 
+def _knot_ik(
+    kin: _Kinematics,
+    nominal: _Nominal,
+    sc: Scenario,
+    P: np.ndarray,
+    Q: np.ndarray,
+    s_k: np.ndarray,
+    index: int,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Joint posture and pinv(J) at every hand sample; raises when a target is out of reach."""
+    route = nominal.route
+    n = len(s_k)
+    # IK per sample, warm-started from the previous sample shifted along the nominal branch.
+    q_knots = np.empty((n, 7))
+    pinv = np.empty((n, 7, 6))
+    q_prev = nominal.q_at(0.0)
+    s_prev = 0.0
+    for i in range(n):
+        warm = q_prev + nominal.q_at(s_k[i]) - nominal.q_at(s_prev)
+        q, e, J_pinv = kin.newton(warm, P[i], Q[i], 1)
+        if np.linalg.norm(e[:3]) > 1e-5:
+            q, e, J_pinv = kin.newton(q, P[i], Q[i], 4)
+        if np.linalg.norm(e[:3]) > 1e-3 or np.min(kin.margin(q)) < 0:
+            raise DemonstrationError(
+                sc.name,
+                route.phase,
+                f"demonstration {index}: hand target at sample {i} not reachable within limits",
+            )
+        q_knots[i], pinv[i] = q, J_pinv
+        q_prev, s_prev = q, s_k[i]
+    return q_knots, pinv
+
+
+def _desired_path(hand: _Hand, q_knots: np.ndarray, pinv: np.ndarray) -> np.ndarray:
+    """Joint path on the physics grid: a spline through the samples plus the hand's tremor."""
+    k = hand.substeps
+    # Smooth joint path through the samples; tremor enters at the physics rate via pinv(J).
+    t_knots = np.arange(hand.n) * (hand.dt * k)
+    t_fine = np.arange(hand.s.size) * hand.dt
+    q_des = CubicSpline(t_knots, q_knots, bc_type="clamped", axis=0)(t_fine)
+    w = (t_fine / (hand.dt * k)) % 1.0
+    lo = np.minimum(np.arange(hand.s.size) // k, hand.n - 1)
+    hi = np.minimum(lo + 1, hand.n - 1)
+    pinv_fine = (1.0 - w)[:, None, None] * pinv[lo] + w[:, None, None] * pinv[hi]
+    q_des += np.einsum("nij,nj->ni", pinv_fine, hand.tremor)
+    return q_des
+
+
 def _demonstrate_one(
     rig: HandGuidingRig,
     kin: _Kinematics,
@@ -456,33 +504,8 @@ def _demonstrate_one(
     s_k = hand.s[knots]
     P, Q = route.pose(s_k)
     P = P + hand.offset[knots]
-    # IK per sample, warm-started from the previous sample shifted along the nominal branch.
-    q_knots = np.empty((hand.n, 7))
-    pinv = np.empty((hand.n, 7, 6))
-    q_prev = nominal.q_at(0.0)
-    s_prev = 0.0
-    for i in range(hand.n):
-        warm = q_prev + nominal.q_at(s_k[i]) - nominal.q_at(s_prev)
-        q, e, J_pinv = kin.newton(warm, P[i], Q[i], 1)
-        if np.linalg.norm(e[:3]) > 1e-5:
-            q, e, J_pinv = kin.newton(q, P[i], Q[i], 4)
-        if np.linalg.norm(e[:3]) > 1e-3 or np.min(kin.margin(q)) < 0:
-            raise DemonstrationError(
-                sc.name,
-                route.phase,
-                f"demonstration {index}: hand target at sample {i} not reachable within limits",
-            )
-        q_knots[i], pinv[i] = q, J_pinv
-        q_prev, s_prev = q, s_k[i]
-    # Smooth joint path through the samples; tremor enters at the physics rate via pinv(J).
-    t_knots = np.arange(hand.n) * (hand.dt * k)
-    t_fine = np.arange(hand.s.size) * hand.dt
-    q_des = CubicSpline(t_knots, q_knots, bc_type="clamped", axis=0)(t_fine)
-    w = (t_fine / (hand.dt * k)) % 1.0
-    lo = np.minimum(np.arange(hand.s.size) // k, hand.n - 1)
-    hi = np.minimum(lo + 1, hand.n - 1)
-    pinv_fine = (1.0 - w)[:, None, None] * pinv[lo] + w[:, None, None] * pinv[hi]
-    q_des += np.einsum("nij,nj->ni", pinv_fine, hand.tremor)
+    q_knots, pinv = _knot_ik(kin, nominal, sc, P, Q, s_k, index)
+    q_des = _desired_path(hand, q_knots, pinv)
     Pm, Qm, peak = rig.follow(q_des, hand.dt, k)
     Pm = Pm + hand.glitch_offsets
     period = d.sample_period_s
