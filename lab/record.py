@@ -284,25 +284,9 @@ def _urdf_name() -> str:
 _PLOT_BOUNDS = rrb.VisualBounds2D(x_range=[-16.0, 156.0], y_range=[-66.0, 12.0])
 
 
-def layout(
-    prefix: str,
-    plots: Sequence[str],
-    *,
-    profile: bool,
-    phases: bool,
-    focus: Sequence[float] | None = None,
-    title: str = "",
-    active_tab: str | None = None,
-) -> rrb.Container:
-    """One recording's views under entity ``prefix`` ("" for a file of its own).
-
-    ``plots``: the ``/series`` plot paths present. Left: the 3-D scene over the colour key and
-    the phase lanes; right: tabs of plots (task figures, A1..A7, torques), the learned twist,
-    verdict and provenance, over the event log. ``active_tab``: the first tab whose name
-    contains it is shown (default: the task figures).
-    """
-    p = prefix.rstrip("/")
-    name = f"{title}: " if title else ""
+def _scene_view(p: str, name: str, focus: Sequence[float] | None) -> rrb.Spatial3DView:
+    """The 3-D scene under ``p``: everything but the plots and texts, the TCP trail growing up to
+    the time cursor, the camera on ``focus`` when given."""
     eye = None
     if focus is not None:
         f = np.asarray(focus, dtype=float)
@@ -314,7 +298,7 @@ def layout(
         )
     hidden = ["series", "plots", "key", "verdict", "provenance", "events", "phases"]
     trail = f"{p}/world/tcp/trail"
-    scene = rrb.Spatial3DView(
+    return rrb.Spatial3DView(
         origin=p or "/",
         name=f"{name}scene (base frame, m)",
         contents=[f"+ {p}/**", *(f"- {p}/{h}/**" for h in hidden), *(f"- {p}/{h}" for h in hidden)],
@@ -329,11 +313,16 @@ def layout(
         eye_controls=eye,
     )
 
+
+def _tabs(
+    p: str, plots: Sequence[str], name: str, *, profile: bool
+) -> list[rrb.Container | rrb.View]:
+    """The right-hand tabs: task figures, A1..A7, torques, learned twist, verdict, provenance."""
+
     def series_view(path: str, short: bool = False) -> rrb.TimeSeriesView:
-        t = plot_title(path)
         return rrb.TimeSeriesView(
             origin=f"{p}/series/{path}",
-            name=t,
+            name=plot_title(path),
             plot_legend=rrb.PlotLegend(visible=not short),
         )
 
@@ -363,6 +352,30 @@ def layout(
         )
     tabs.append(rrb.TextDocumentView(origin=f"{p}/verdict", name=f"{name}verdict"))
     tabs.append(rrb.TextDocumentView(origin=f"{p}/provenance", name="provenance"))
+    return tabs
+
+
+def layout(
+    prefix: str,
+    plots: Sequence[str],
+    *,
+    profile: bool,
+    phases: bool,
+    focus: Sequence[float] | None = None,
+    title: str = "",
+    active_tab: str | None = None,
+) -> rrb.Container:
+    """One recording's views under entity ``prefix`` ("" for a file of its own).
+
+    ``plots``: the ``/series`` plot paths present. Left: the 3-D scene over the colour key and
+    the phase lanes; right: tabs of plots (task figures, A1..A7, torques), the learned twist,
+    verdict and provenance, over the event log. ``active_tab``: the first tab whose name
+    contains it is shown (default: the task figures).
+    """
+    p = prefix.rstrip("/")
+    name = f"{title}: " if title else ""
+    scene = _scene_view(p, name, focus)
+    tabs = _tabs(p, plots, name, profile=profile)
     names = [str(t.name) for t in tabs]
     active = next((i for i, n in enumerate(names) if active_tab and active_tab in n), 0)
     right: list[rrb.Container | rrb.View] = [rrb.Tabs(*tabs, active_tab=active)]
