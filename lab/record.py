@@ -783,7 +783,14 @@ def _log_profile(rec: rr.RecordingStream, p: Profile) -> None:
         static=True,
     )
 
-    # deviation from the GMR mean: the band's width becomes readable
+    _log_deviation(rec, p, g, s2, width)
+
+
+def _log_deviation(
+    rec: rr.RecordingStream, p: Profile, g: np.ndarray, s2: np.ndarray, width: float
+) -> None:
+    """The aligned demonstrations' deviation from the GMR mean ``g`` with its 2σ band ``s2``:
+    on this scale the band's width becomes readable."""
     base = "plots/twist/deviation"
     dev = [
         np.column_stack([a[:, 0], a[:, 1] - np.interp(a[:, 0], g[:, 0], g[:, 1])])
