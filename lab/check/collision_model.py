@@ -430,6 +430,12 @@ class RobotCollisionModel:
     def joint_axes(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Axes (n, 7, 3) and a point on each (n, 7, 3) of the arm joints, base frame: the
         columns of any link point's Jacobian are ``axis x (point - origin)``."""
+        _, _, Z, P = self._arm_forward(q)
+        return Z, P
+
+    def _arm_forward(self, q: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Forward pass along the arm: A7 link frame ``R`` (n, 3, 3), ``p`` (n, 3), and every
+        joint's axis ``Z`` and origin ``P`` (n, 7, 3), base frame."""
         q = np.atleast_2d(np.asarray(q, dtype=float))
         n = q.shape[0]
         R = np.broadcast_to(np.eye(3), (n, 3, 3))
@@ -442,7 +448,7 @@ class RobotCollisionModel:
             R = R @ (R_pj + s[:, i] * RK + c[:, i] * RK2)
             Z[:, i] = R @ axis
             P[:, i] = p
-        return Z, P
+        return R, p, Z, P
 
     def tcp_pose(self, q: np.ndarray) -> np.ndarray:
         """``T_base_tcp``: q (n, 7) rad -> (n, 4, 4)."""
@@ -455,18 +461,8 @@ class RobotCollisionModel:
         Rows 0-2 are the TCP's linear velocity per joint rate (m/rad), rows 3-5 its angular
         velocity (rad/rad).
         """
-        q = np.atleast_2d(np.asarray(q, dtype=float))
-        n = q.shape[0]
-        R = np.broadcast_to(np.eye(3), (n, 3, 3))
-        p = np.zeros((n, 3))
-        Z = np.empty((n, 7, 3))
-        P = np.empty((n, 7, 3))
-        s, c = np.sin(q)[:, :, None, None], 1.0 - np.cos(q)[:, :, None, None]
-        for i, (R_pj, t_pj, RK, RK2, axis) in enumerate(self._arm_steps):
-            p = p + R @ t_pj
-            R = R @ (R_pj + s[:, i] * RK + c[:, i] * RK2)
-            Z[:, i] = R @ axis
-            P[:, i] = p
+        R, p, Z, P = self._arm_forward(q)
+        n = len(p)
         R_t, t_t = self._tail
         T = np.zeros((n, 4, 4))
         T[:, 3, 3] = 1.0
