@@ -332,16 +332,15 @@ def _cmd_demos(args: argparse.Namespace) -> int:
 
     Several scenarios go to ``DIR/<scenario>/``, the layout ``lab run --demos DIR`` reads.
     """
-    from lab.demo.cli import write_demos_command
+    from lab.demo.cli import OutDirError, check_out_dir, write_demos_command
 
     scenarios = [load_scenario(f, seed=args.seed) for f in args.scenarios]  # all checked first
     outs = [args.out / sc.name if len(scenarios) > 1 else args.out for sc in scenarios]
-    for out in outs:  # an unusable --out is found before the demonstrator runs, not after
-        existing = next(p for p in (out, *out.parents) if os.path.exists(p))
-        if not os.path.isdir(existing):
-            raise InputError(f"--out {out}: got {existing}, not a directory; expected a directory")
-        if not os.access(existing, os.W_OK | os.X_OK):
-            raise InputError(f"--out {out}: got {existing}, not writable; expected a writable one")
+    for out in outs:  # every --out is checked before any demonstrator runs
+        try:
+            check_out_dir(out)
+        except OutDirError as exc:
+            raise InputError(str(exc)) from None
     code = 0
     for f, out in zip(args.scenarios, outs, strict=True):
         code = max(code, write_demos_command(f, out, fmt=args.format, seed=args.seed))

@@ -5,7 +5,6 @@ Wired into ``lab/cli.py`` by the runner; kept here so the demo stage owns its co
 
 from __future__ import annotations
 
-import errno
 import os
 import sys
 import time
@@ -17,11 +16,18 @@ from lab.rng import demo_rng
 from lab.scenario import ScenarioError, load_scenario
 
 
-def _check_writable(out: Path) -> None:
-    """Create ``out`` if needed; raise OSError when demonstrations could not be written there."""
-    out.mkdir(parents=True, exist_ok=True)
-    if not os.access(out, os.W_OK):
-        raise PermissionError(errno.EACCES, "the directory is not writable", str(out))
+class OutDirError(ValueError):
+    """``--out`` cannot take demonstration files (one line, exit 2)."""
+
+
+def check_out_dir(out: Path) -> None:
+    """Raise :class:`OutDirError` when files could not be written under ``out``; creates nothing,
+    so it can run before minutes of demonstrating."""
+    existing = next(p for p in (out, *out.parents) if os.path.exists(p))
+    if not os.path.isdir(existing):
+        raise OutDirError(f"--out {out}: got {existing}, not a directory; expected a directory")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise OutDirError(f"--out {out}: got {existing}, not writable; expected a writable one")
 
 
 def write_demos_command(
@@ -34,12 +40,12 @@ def write_demos_command(
     """
     try:
         sc = load_scenario(scenario_path, seed=seed)
-        _check_writable(Path(out_dir))  # before minutes of demonstrating, not after
+        check_out_dir(Path(out_dir))  # before minutes of demonstrating, not after
         t0 = time.perf_counter()
         # The run's own demonstrator stream, so ``lab run --demos DIR`` reproduces ``lab run``.
         demos = demonstrate(sc, demo_rng(sc))
         paths = save_demos(demos, out_dir, sc, fmt=fmt)
-    except (ScenarioError, DemonstrationError, DemoFileError) as exc:
+    except (ScenarioError, DemonstrationError, DemoFileError, OutDirError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:
