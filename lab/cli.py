@@ -44,6 +44,13 @@ def _parser() -> argparse.ArgumentParser:
         "(DIR/<scenario>/ when it exists, else DIR itself)",
     )
     run.add_argument("--gui", action="store_true", help="PyBullet's window (desktop only)")
+    run.add_argument(
+        "--trajectory",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="play this exported trajectory file (no demonstration, learning or re-planning)",
+    )
 
     sub.add_parser("list", help="list the scenarios with a one-line description")
 
@@ -73,7 +80,65 @@ def _parser() -> argparse.ArgumentParser:
         "--port", type=int, default=None, help="viewer port (web: its HTTP port) [9876; web 9090]"
     )
     _add_campaign_parser(sub)
+    _add_export_parser(sub)
     return p
+
+
+def _add_export_parser(sub: Any) -> None:
+    """``lab export``: the verified skill as a timed joint trajectory (``lab.export``)."""
+    e = sub.add_parser(
+        "export", help="export a verified skill as a joint trajectory for a real controller"
+    )
+    e.add_argument("source", type=Path, metavar="REPORT.json|SCENARIO.yaml")
+    e.add_argument("--format", choices=("ros2", "csv", "json"), required=True)
+    e.add_argument("--rate", type=float, default=200.0, metavar="HZ", help="sample rate [200]")
+    e.add_argument("--out", type=Path, required=True, metavar="DIR")
+    e.add_argument(
+        "--joints",
+        choices=("lbr_fri", "iiwa_ros2"),
+        default="lbr_fri",
+        help="joint names: lbr_fri_ros2_stack's lbr_A1.. [default] or iiwa_ros2's joint_a1..",
+    )
+
+
+def _export_errors() -> tuple[type[BaseException], ...]:
+    from lab.export.formats import TrajectoryFileError
+    from lab.export.replan import ExportInputError
+
+    return (ExportInputError, TrajectoryFileError)
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from lab.export.command import export_command
+
+    try:
+        return export_command(
+            args.source, fmt=args.format, rate_hz=args.rate, out=args.out, joints=args.joints
+        )
+    except _export_errors() as exc:
+        raise InputError(str(exc)) from None
+
+
+def _cmd_run_trajectory(args: argparse.Namespace) -> int:
+    """``lab run SCENARIO.yaml --trajectory FILE``: check and play the file, judge it."""
+    if len(args.scenarios) != 1 or args.jobs != 1 or args.demos is not None or args.gui:
+        raise InputError(
+            "--trajectory plays one file: give one scenario, no --jobs, --demos, --gui"
+        )
+    scenario = load_scenario(args.scenarios[0], seed=args.seed)
+    _ensure_writable(args.out)
+    from lab.export.run import load_for, run_trajectory
+
+    try:
+        traj = load_for(scenario, args.trajectory)
+    except _export_errors() as exc:
+        raise InputError(str(exc)) from None
+    run = run_trajectory(
+        scenario, traj, file=args.trajectory, scenario_file=args.scenarios[0], out_dir=args.out
+    )
+    _table([scenario.name], [run.report])
+    print(f"wrote {run.json_path}", file=sys.stderr)
+    return 0 if run.passed else 1
 
 
 def _add_campaign_parser(sub: Any) -> None:
@@ -278,6 +343,8 @@ def _table(names: list[str], reports: list[dict[str, Any] | None]) -> None:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    if args.trajectory is not None:
+        return _cmd_run_trajectory(args)
     if args.jobs < 1:
         raise InputError(f"--jobs {args.jobs}: expected at least 1")
     if args.gui and (args.jobs > 1 or len(args.scenarios) > 1):
@@ -395,4 +462,6 @@ def _command(args: argparse.Namespace) -> int:
         return _cmd_show(args)
     if args.command == "campaign":
         return _cmd_campaign(args)
+    if args.command == "export":
+        return _cmd_export(args)
     return _cmd_replay(args)

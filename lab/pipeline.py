@@ -73,6 +73,7 @@ __all__ = [
     "StageCallback",
     "StageFailed",
     "StageMissing",
+    "checked_plan",
     "prepare_skill",
     "run_scenario",
 ]
@@ -344,6 +345,29 @@ def _verdict(results: RunResults) -> list[str]:
         raise StageMissing("lab.verdict: nothing was executed to judge")
     results.verdict = judge(results.scenario, results.execution.figures)
     return [*results.verdict.failures, *plan_fails]
+
+
+@contextlib.contextmanager
+def checked_plan(
+    scenario: Scenario, *, prepared: PreparedSkill | None = None
+) -> Iterator[tuple[RunResults, World, IKSolver]]:
+    """A run up to its checked selection, no physics step taken (``lab export`` re-plans so).
+
+    The same stages and generators as :func:`run_scenario`, so the same scenario and seed give
+    the same candidates and selection; a stage that cannot run raises (:class:`StageFailed`).
+    Yields the results, the world as built and the IK solver, both closed on exit.
+    """
+    results = RunResults(scenario)
+    results.skill = prepared or prepare_skill(scenario)
+    results.plan = _plan(scenario, results.skill)
+    with contextlib.ExitStack() as held:
+        ik = held.enter_context(IKSolver())
+        client = held.enter_context(physics_client(False))
+        world = held.enter_context(build_world(scenario, client))
+        results.world_geometry = tuple(world.geometry)
+        results.reach = _reachability(scenario, ik)
+        results.checked = _check(results, world, ik)
+        yield results, world, ik
 
 
 # -- one run ------------------------------------------------------------------------------------

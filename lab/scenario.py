@@ -544,6 +544,13 @@ class Checks(_Model):
     waypoints: Whole(10, 5000) = Field(
         200, description="Waypoints at which a candidate path is checked, in [10, 5000]."
     )
+    speed_fraction: Real(0.1, 1.0) = Field(
+        0.8,
+        description="Share of each joint's data-sheet speed, and of its acceleration limit "
+        "(docs/export.md), that an exported trajectory may reach, in [0.1, 1]: the margin for "
+        "a real controller's tracking overshoot (the planner and the executor time their own "
+        "moves to the same default share, lab.check.limits.SPEED_FRACTION).",
+    )
 
 
 class Expect(_Model):
