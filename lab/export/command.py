@@ -10,17 +10,25 @@ they say why), 2 on bad input (one line, nothing written).
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from lab import report as rep
 from lab.export.certificate import certificate, overshoot
 from lab.export.formats import FORMATS, certificate_name, read_trajectory, write_trajectory
-from lab.export.limits import export_limits
+from lab.export.limits import ExportLimits, export_limits
 from lab.export.motion import skill_segments
-from lab.export.replan import ExportInputError, load_source, replan, scenario_sha256
+from lab.export.replan import (
+    ExportInputError,
+    Replanned,
+    Source,
+    load_source,
+    replan,
+    scenario_sha256,
+)
 from lab.export.run import run_trajectory
-from lab.export.timing import TimingError, time_segments
-from lab.export.trajectory import JOINT_NAMING, sample
+from lab.export.timing import TimedSegment, TimingError, time_segments
+from lab.export.trajectory import JOINT_NAMING, Trajectory, sample
 
 #: Accepted sample rates [Hz]: FRI runs at 1-1000 Hz (5 ms is the usual cycle).
 RATE_RANGE_HZ = (1.0, 1000.0)
@@ -48,10 +56,19 @@ def _outcome(run: object) -> dict[str, object]:
     }
 
 
-def export_command(
-    source_file: Path, *, fmt: str, rate_hz: float, out: Path, joints: str = "lbr_fri"
-) -> int:
-    """Export one skill; returns the exit code (bad input raises ``ExportInputError``)."""
+@dataclass(frozen=True, eq=False)
+class Planned:
+    """An export before it is written: its source, limits, timed segments and samples."""
+
+    source: Source
+    replanned: Replanned
+    limits: ExportLimits
+    timed: list[TimedSegment]
+    trajectory: Trajectory
+
+
+def check_options(fmt: str, rate_hz: float, joints: str) -> None:
+    """The options, checked before anything is planned (one line each)."""
     if fmt not in FORMATS:
         raise ExportInputError(f"--format {fmt}: expected one of {', '.join(FORMATS)}")
     lo, hi = RATE_RANGE_HZ
@@ -59,7 +76,10 @@ def export_command(
         raise ExportInputError(f"--rate {rate_hz:g}: expected {lo:g} to {hi:g} Hz")
     if joints not in JOINT_NAMING:
         raise ExportInputError(f"--joints {joints}: expected one of {', '.join(JOINT_NAMING)}")
-    cpu0 = time.process_time()
+
+
+def plan_export(source_file: Path, *, rate_hz: float, joints: str = "lbr_fri") -> Planned:
+    """Re-plan the source, build its segments, time them with TOPP-RA and sample them."""
     src = load_source(source_file)
     sc = src.scenario
     planned = replan(src)
@@ -79,24 +99,43 @@ def export_command(
         "speed_fraction": lim.fraction,
     }
     traj = sample(timed, rate_hz, JOINT_NAMING[joints], sc.name, scenario_sha256(sc), meta)
+    return Planned(src, planned, lim, timed, traj)
+
+
+def export_command(
+    source_file: Path, *, fmt: str, rate_hz: float, out: Path, joints: str = "lbr_fri"
+) -> int:
+    """Export one skill; returns the exit code (bad input raises ``ExportInputError``)."""
+    check_options(fmt, rate_hz, joints)
+    cpu0 = time.process_time()
+    p = plan_export(source_file, rate_hz=rate_hz, joints=joints)
+    return write_export(p, fmt, out, cpu0=cpu0)
+
+
+def write_export(p: Planned, fmt: str, out: Path, *, cpu0: float | None = None) -> int:
+    """Write the files of ``p`` as ``fmt``, read them back, check and play them, and write the
+    certificate; returns the exit code (0: the played file passes). ``cpu0`` is
+    ``time.process_time()`` when the export started (default: now)."""
+    cpu0 = time.process_time() if cpu0 is None else cpu0
+    sc = p.source.scenario
     try:
         out.mkdir(parents=True, exist_ok=True)
-        paths = write_trajectory(traj, out, fmt)
+        paths = write_trajectory(p.trajectory, out, fmt)
     except OSError as exc:
         raise ExportInputError(f"--out {out}: cannot write ({exc.strerror})") from None
     back = read_trajectory(paths[0])
-    spline = overshoot(timed)
+    spline = overshoot(p.timed)
     cpu_export = time.process_time() - cpu0
     run = run_trajectory(sc, back, file=paths[0])
     cert = certificate(
         scenario=sc.name,
         scenario_sha256=back.scenario_sha256,
-        report_sha256=src.report_sha256,
-        files={p.name: rep.sha256_file(p) for p in paths},
+        report_sha256=p.source.report_sha256,
+        files={f.name: rep.sha256_file(f) for f in paths},
         fmt=fmt,
-        rate_hz=rate_hz,
+        rate_hz=float(p.trajectory.meta["rate_hz"]),  # type: ignore[arg-type]
         duration_s=back.duration,
-        limits=lim,
+        limits=p.limits,
         check=run.check,
         spline=spline,
         outcome=_outcome(run),

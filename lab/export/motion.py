@@ -28,8 +28,9 @@ from lab.scenario import Scenario
 #: Hold after the approach before the descent starts [s] (the executor settles until at rest;
 #: a timed trajectory ends at rest, so a fixed hold takes its place).
 SETTLE_DWELL_S = 0.2
-#: Extra time a close dwell allows beyond the fingers' travel at the closing speed and the
-#: squeeze [s]: the pads must stall on the part before the stroke starts.
+#: Extra time a close dwell allows beyond the fingers' travel (open width to the part's grip
+#: width) at the closing speed and the squeeze [s]: the pads must stall on the part and squeeze
+#: it before the stroke starts.
 CLOSE_SLACK_S = 0.3
 #: Hold at the end of the retract [s] (the executor's retract holds this long too).
 RETRACT_HOLD_S = 0.1
@@ -123,13 +124,17 @@ def skill_segments(
     width = 2.0 * opening
     F = float(scenario.grasp.force_n)
     close_speed = float(scenario.grasp.close_speed_m_s)
-    close_s = 2.0 * PAD_GAP_M / close_speed + phases.SQUEEZE_S + CLOSE_SLACK_S
+    travel = max(opening - 0.5 * object_model(scenario).grip_width_m, PAD_GAP_M)
+    close_s = travel / close_speed + phases.SQUEEZE_S + CLOSE_SLACK_S
     close = GripperCommand("close", 0.0, close_speed, F)
     release = GripperCommand("open", width, phases.FINGER_OPEN_SPEED_M_S, r.finger_force_n)
     kin, segments = plan.kinematics, plan.segments.segments
     lead = object_model(scenario).lead_m_per_rad(scenario.thread)
     h_pre = scenario.task.pregrasp_height_m
-    out = [MotionSegment("approach", approach), _dwell("settle", approach[-1], SETTLE_DWELL_S)]
+    out = [
+        MotionSegment("approach", approach, gripper=release),
+        _dwell("settle", approach[-1], SETTLE_DWELL_S),
+    ]
     psi, advance = kin.psi_ref, 0.0
     stroke_v = stroke_speed(plan, timing_speed)
     for i, seg in enumerate(segments):

@@ -75,6 +75,12 @@ def load_source(path: str | Path) -> Source:
                 f"{path.name}: got unreadable JSON ({exc}); expected a report"
             ) from None
         sc = _report_scenario(path, data)
+        here = rep.provenance(sc, None)["urdf_sha256"]
+        if (data.get("provenance") or {}).get("urdf_sha256") != here:
+            raise ExportInputError(
+                f"{path.name}: provenance.urdf_sha256: differs from this lab's URDFs; expected "
+                "a report made with the same robot and object models"
+            )
         if data.get("passed") is not True:
             why = "; ".join(data.get("failures") or []) or "no verdict"
             raise ExportInputError(
@@ -98,18 +104,16 @@ class Replanned:
     twist: TwistPlan
     geometry: tuple[BodyGeometry, ...]
     object_angle: float
+    #: The re-plan's candidate rows as a report has them (what a report is compared with).
+    candidates: tuple[dict[str, Any], ...] = ()
 
 
-def _mismatch(
+def mismatch(
     source: Source, candidates: list[Any], selected: str | None, regrasps: int
 ) -> str | None:
     """What differs between the re-plan and the report (None: nothing)."""
     r = source.report
     assert r is not None
-    here = rep.provenance(source.scenario, None)["urdf_sha256"]
-    theirs = (r.get("provenance") or {}).get("urdf_sha256")
-    if theirs != here:
-        return "provenance.urdf_sha256: the report was made with another robot or object model"
     a = r.get("approach") or {}
     if a.get("selected") != selected:
         return f"approach.selected: got {a.get('selected')!r}; the re-plan selects {selected!r}"
@@ -161,9 +165,9 @@ def replan(source: Source) -> Replanned:
             geometry = tuple(results.world_geometry)
     except StageFailed as exc:
         raise ExportInputError(f"{source.file.name}: cannot re-plan: {exc}") from None
+    cands = rep.to_jsonable(report["approach"]["candidates"])
     if source.report is not None:
-        cands = rep.to_jsonable(report["approach"]["candidates"])
-        why = _mismatch(source, cands, method, twist.regrasps)
+        why = mismatch(source, cands, method, twist.regrasps)
         if why is not None:
             raise ExportInputError(
                 f"{source.file.name}: the re-plan does not reproduce the report: {why}"
@@ -172,4 +176,4 @@ def replan(source: Source) -> Replanned:
         raise ExportInputError(
             f"{source.file.name}: the twist plan is not executable: {'; '.join(twist.failures)}"
         )
-    return Replanned(sc, ck, twist, geometry, angle)
+    return Replanned(sc, ck, twist, geometry, angle, tuple(cands))
