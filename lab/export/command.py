@@ -84,7 +84,9 @@ def plan_export(source_file: Path, *, rate_hz: float, joints: str = "lbr_fri") -
     sc = src.scenario
     planned = replan(src)
     lim = export_limits(sc)
-    segments = skill_segments(sc, planned.approach.q, planned.twist, lim.timing_velocity)
+    segments = skill_segments(
+        sc, planned.approach.q, planned.twist, lim.timing_velocity, lim.timing_acceleration
+    )
     try:
         timed = time_segments(segments, lim.timing_velocity, lim.timing_acceleration)
     except TimingError as exc:

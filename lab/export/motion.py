@@ -56,7 +56,8 @@ class MotionSegment:
     timed (``dwell_s == 0``), or a dwell of ``dwell_s`` at ``q[0]`` (``k == 1``).
 
     ``gripper`` is issued when the segment starts; ``max_velocity`` (7,) rad/s, when given,
-    tightens the speed limit of this segment (a stroke keeps the learned twist's pace).
+    and ``max_acceleration`` (7,) rad/s² tighten the limits of this segment (a stroke keeps the
+    learned twist's pace).
     """
 
     phase: str
@@ -64,6 +65,7 @@ class MotionSegment:
     dwell_s: float = 0.0
     gripper: GripperCommand | None = None
     max_velocity: np.ndarray | None = None
+    max_acceleration: np.ndarray | None = None
 
     @property
     def is_dwell(self) -> bool:
@@ -88,15 +90,22 @@ def stroke_path(
     return np.array([kin.q(advance + lead * a, psi + a) for a in u])
 
 
-def stroke_speed(plan: TwistPlan, max_speed: np.ndarray) -> np.ndarray:
-    """Speed limit (7,) rad/s of a stroke: A7 no faster than the learned profile's peak rate
-    (already within the wrist's share of the data sheet, ``lab.check.twist``), so the file
-    turns at the skill's pace rather than time-optimally."""
+def stroke_limits(
+    plan: TwistPlan, max_speed: np.ndarray, max_accel: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Speed (7,) rad/s and acceleration (7,) rad/s² limits of a stroke: A7 no faster and no
+    more abrupt than the learned profile's peaks (its speed already within the wrist's share
+    of the data sheet, ``lab.check.twist``), so the file turns at the skill's pace rather than
+    time-optimally. Why: while the pads hold the part, a time-optimal stroke's acceleration
+    steps (4 to 5 times the learned peak) load the wrist against the thread; on the tilted
+    bolt they saturated A6 (40 Nm)."""
     p = plan.profile
-    rate = float(np.max(np.abs(np.diff(p.angle)) / np.diff(p.t)))
-    out = np.array(max_speed, dtype=float)
-    out[6] = min(out[6], rate)
-    return out
+    rate = np.gradient(p.angle, p.t)
+    v = np.array(max_speed, dtype=float)
+    a = np.array(max_accel, dtype=float)
+    v[6] = min(v[6], float(np.max(np.abs(rate))))
+    a[6] = min(a[6], float(np.max(np.abs(np.gradient(rate, p.t)))))
+    return v, a
 
 
 def _dwell(
@@ -106,13 +115,18 @@ def _dwell(
 
 
 def skill_segments(
-    scenario: Scenario, approach_q: np.ndarray, plan: TwistPlan, timing_speed: np.ndarray
+    scenario: Scenario,
+    approach_q: np.ndarray,
+    plan: TwistPlan,
+    timing_speed: np.ndarray,
+    timing_accel: np.ndarray,
 ) -> list[MotionSegment]:
     """The whole skill, start to retract, as motion and dwell segments in execution order.
 
     ``approach_q (n,7)`` rad is the selected candidate's checked joint path, ``plan`` the
-    executable twist plan for it, ``timing_speed`` (7,) rad/s the speed limits the export is
-    timed to (the strokes' A7 is capped further by :func:`stroke_speed`).
+    executable twist plan for it, ``timing_speed`` (7,) rad/s and ``timing_accel`` (7,) rad/s²
+    the limits the export is timed to (the strokes' A7 is capped further by
+    :func:`stroke_limits`).
     """
     if not plan.executable:
         raise ValueError("the twist plan is not executable: " + "; ".join(plan.failures))
@@ -136,7 +150,7 @@ def skill_segments(
         _dwell("settle", approach[-1], SETTLE_DWELL_S),
     ]
     psi, advance = kin.psi_ref, 0.0
-    stroke_v = stroke_speed(plan, timing_speed)
+    stroke_v, stroke_a = stroke_limits(plan, timing_speed, timing_accel)
     for i, seg in enumerate(segments):
         if i == 0:
             out.append(
@@ -148,7 +162,7 @@ def skill_segments(
         q_grip = kin.q(advance, psi)
         out.append(_dwell("close" if i == 0 else "regrip", q_grip, close_s, close))
         q = stroke_path(kin, seg, lead, advance, psi)
-        out.append(MotionSegment("twist", q, max_velocity=stroke_v))
+        out.append(MotionSegment("twist", q, max_velocity=stroke_v, max_acceleration=stroke_a))
         turn = seg.angle1 - seg.angle0
         psi, advance = psi + turn, advance + lead * turn
         out.append(_dwell("release", q[-1], phases.STROKE_HOLD_S + phases.RELEASE_S, release))

@@ -139,7 +139,8 @@ def time_segments(segments: list, vmax: np.ndarray, amax: np.ndarray) -> list[Ti
         if q_end is not None and np.max(np.abs(q[0] - q_end)) > 0.0:
             q = np.vstack([q_end, q])
         v = vmax if seg.max_velocity is None else np.minimum(vmax, seg.max_velocity)
-        traj, path, ss, wp = time_path(q, v, amax)
+        a = amax if seg.max_acceleration is None else np.minimum(amax, seg.max_acceleration)
+        traj, path, ss, wp = time_path(q, v, a)
         T = float(traj.duration)  # type: ignore[attr-defined]
         out.append(TimedSegment(seg.phase, t, T, traj, None, ss, wp, path, gripper=seg.gripper))
         t += T
