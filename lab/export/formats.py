@@ -281,7 +281,9 @@ def _phases_from(items: Any, path: Path, where: str) -> tuple[PhaseMark, ...]:
     return tuple(out)
 
 
-def _points(msg: Any, path: Path) -> tuple[tuple[str, ...], np.ndarray, np.ndarray, np.ndarray]:
+def _points(
+    msg: Any, path: Path
+) -> tuple[tuple[str, ...], np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     names = tuple(_get(msg, "joint_names", path, "joint_names"))
     points = _get(msg, "points", path, "points")
     if not isinstance(points, list) or len(points) < 2:
@@ -303,7 +305,7 @@ def _points(msg: Any, path: Path) -> tuple[tuple[str, ...], np.ndarray, np.ndarr
     qd = _array(v, 7, path, "points[].velocities") if all(x for x in v) else np.zeros_like(q)
     a = [p.get("accelerations") if isinstance(p, dict) else None for p in points]
     qdd = _array(a, 7, path, "points[].accelerations") if all(x for x in a) else np.zeros_like(q)
-    return names, np.asarray(t), q, qd, qdd  # type: ignore[return-value]
+    return names, np.asarray(t), q, qd, qdd
 
 
 def _trajectory(

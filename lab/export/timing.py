@@ -74,7 +74,6 @@ def chord_parameter(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _toppra(path: object, vmax: np.ndarray, amax: np.ndarray, grid: np.ndarray) -> object:
-    import toppra
     import toppra.algorithm as algo
     import toppra.constraint as constraint
 
@@ -87,7 +86,6 @@ def _toppra(path: object, vmax: np.ndarray, amax: np.ndarray, grid: np.ndarray) 
     traj = inst.compute_trajectory(0.0, 0.0)
     if traj is None:
         raise TimingError("TOPP-RA found no timing inside the bounds")
-    del toppra
     return traj
 
 
