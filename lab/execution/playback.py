@@ -4,13 +4,14 @@ gripper commands; nothing demonstrated, learned or re-planned.
 Why its own module: the executor (``lab.execution.executor``) closes loops a file cannot (it
 settles until at rest, corrects the stroke for the measured slip); a file is open-loop, so
 what must be shown is that the open-loop file, as written, does the job. The arm follows the
-file's positions (linear between its samples) with its velocities as feed-forward through the
-runner's position motors at the data-sheet torques; the fingers do what the gripper commands
-say, the way a force-limited gripper does it: ``close`` runs the fingers in at the commanded
-speed capped at the commanded force until both pads touch the part and stall, then squeezes
-(the executor's close); ``open`` drives them to the commanded width. Everything is measured by
-the same runner and put into the same figures (``lab.measurements.ExecutionFigures``), so the
-verdict (:func:`lab.verdict.judge`) judges the file like a run.
+file's positions (cubic Hermite between its samples, ``Trajectory.at``) with its velocities as
+feed-forward, through the runner's position motors at the data-sheet torques. The fingers do
+what the gripper commands say, the way a force-limited gripper does: ``close`` runs them in at
+the commanded speed capped at the commanded force until both pads touch the part and stall,
+then squeezes (the executor's close); ``open`` drives them to the commanded width. Everything
+is measured by the same runner and put into the same figures
+(``lab.measurements.ExecutionFigures``), so the verdict (:func:`lab.verdict.judge`) judges the
+file like a run.
 """
 
 from __future__ import annotations

@@ -71,11 +71,25 @@ class Trajectory:
         return np.searchsorted(times, np.asarray(t, dtype=float) + 1e-9, side="right") - 1
 
     def at(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Positions and velocities ``(m,7)`` linearly interpolated at ``times`` (clipped)."""
+        """Positions and velocities ``(m,7)`` at ``times`` (clipped to the file's span).
+
+        Cubic Hermite between samples through their positions and velocities, as a joint
+        trajectory controller interpolates (ros2_control's is cubic with velocities, quintic
+        with accelerations too): at 200 Hz it is the straight line to 1e-9 rad, at a low
+        ``--rate`` it follows the curve the controller would.
+        """
+        t = self.t
         times = np.clip(np.asarray(times, dtype=float), 0.0, self.duration)
-        q = np.column_stack([np.interp(times, self.t, self.q[:, j]) for j in range(7)])
-        v = np.column_stack([np.interp(times, self.t, self.qd[:, j]) for j in range(7)])
-        return q, v
+        i = np.clip(np.searchsorted(t, times, side="right") - 1, 0, t.size - 2)
+        h = (t[i + 1] - t[i])[:, None]
+        s = ((times - t[i])[:, None]) / h
+        q0, q1, v0, v1 = self.q[i], self.q[i + 1], self.qd[i] * h, self.qd[i + 1] * h
+        s2, s3 = s * s, s * s * s
+        q = (2 * s3 - 3 * s2 + 1) * q0 + (s3 - 2 * s2 + s) * v0 + (-2 * s3 + 3 * s2) * q1
+        q += (s3 - s2) * v1
+        dq = (6 * s2 - 6 * s) * q0 + (3 * s2 - 4 * s + 1) * v0 + (-6 * s2 + 6 * s) * q1
+        dq += (3 * s2 - 2 * s) * v1
+        return q, dq / h
 
 
 def sample_times(duration: float, rate_hz: float) -> np.ndarray:

@@ -17,9 +17,10 @@ def test_csv_and_yaml_carry_the_same_motion(exported) -> None:
     assert a.scenario == b.scenario and a.scenario_sha256 == b.scenario_sha256
     assert a.joint_names == b.joint_names == tuple(f"lbr_A{i}" for i in range(1, 8))
     times = np.random.default_rng(0).uniform(0.0, b.duration, 2000)
-    qa, _ = a.at(times)
-    qb, _ = b.at(times)
+    qa = np.column_stack([np.interp(times, a.t, a.q[:, j]) for j in range(7)])
+    qb = np.column_stack([np.interp(times, b.t, b.q[:, j]) for j in range(7)])
     np.testing.assert_allclose(qa, qb, atol=2e-9)
+    np.testing.assert_allclose(a.at(times)[0], b.at(times)[0], atol=1e-6)  # as played
     # the gripper command in force agrees except within one 5 ms sample of a command
     ev = np.array([e.time_s for e in b.gripper])
     away = np.min(np.abs(times[:, None] - ev[None, :]), axis=1) > 1.0 / 200.0
