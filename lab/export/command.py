@@ -78,9 +78,12 @@ def check_options(fmt: str, rate_hz: float, joints: str) -> None:
         raise ExportInputError(f"--joints {joints}: expected one of {', '.join(JOINT_NAMING)}")
 
 
-def plan_export(source_file: Path, *, rate_hz: float, joints: str = "lbr_fri") -> Planned:
-    """Re-plan the source, build its segments, time them with TOPP-RA and sample them."""
-    src = load_source(source_file)
+def plan_export(
+    source_file: Path, *, rate_hz: float, joints: str = "lbr_fri", seed: int | None = None
+) -> Planned:
+    """Re-plan the source, build its segments, time them with TOPP-RA and sample them
+    (``seed`` replaces a scenario file's seed; benches)."""
+    src = load_source(source_file, seed=seed)
     sc = src.scenario
     planned = replan(src)
     lim = export_limits(sc)

@@ -62,8 +62,9 @@ def _report_scenario(path: Path, data: Any) -> Scenario:
         raise ExportInputError(str(exc)) from None
 
 
-def load_source(path: str | Path) -> Source:
-    """A REPORT.json (a passed run) or a SCENARIO.yaml; bad input raises one line."""
+def load_source(path: str | Path, seed: int | None = None) -> Source:
+    """A REPORT.json (a passed run) or a SCENARIO.yaml (``seed`` replacing its seed); bad
+    input raises one line."""
     path = Path(path)
     if not path.is_file():
         raise ExportInputError(f"{path}: no such file")
@@ -89,7 +90,7 @@ def load_source(path: str | Path) -> Source:
             )
         return Source(sc, path, data, sha256_file(path))
     if path.suffix in (".yaml", ".yml"):
-        return Source(load_scenario(path), path, None, None)
+        return Source(load_scenario(path, seed=seed), path, None, None)
     raise ExportInputError(
         f"{path}: got a {path.suffix or 'nameless'} file; expected REPORT.json or SCENARIO.yaml"
     )
