@@ -83,10 +83,11 @@ def load_source(path: str | Path, seed: int | None = None) -> Source:
                 "a report made with the same robot and object models"
             )
         if data.get("passed") is not True:
-            why = "; ".join(data.get("failures") or []) or "no verdict"
+            fails = data.get("failures") or ["no verdict"]
+            more = f" and {len(fails) - 1} more" if len(fails) > 1 else ""
             raise ExportInputError(
                 f"{path.name}: passed: got {data.get('passed')!r}; expected a run that passed "
-                f"(only a verified skill is exported: {why[:120]})"
+                f"(only a verified skill is exported; it failed: {str(fails[0])[:100]}{more})"
             )
         return Source(sc, path, data, sha256_file(path))
     if path.suffix in (".yaml", ".yml"):
