@@ -10,6 +10,7 @@ failures, and the export's CPU seconds (the playback not counted)::
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 import tempfile
@@ -40,7 +41,8 @@ def main() -> int:
                 except ValueError as exc:
                     out[f"{f.stem}@{seed}"] = {"refused": str(exc)}
                     continue
-                write_export(planned, args.format, Path(d), cpu0=cpu0)
+                with contextlib.redirect_stdout(sys.stderr):  # stdout carries the JSON
+                    write_export(planned, args.format, Path(d), cpu0=cpu0)
                 cert_file = next(Path(d).glob("*.certificate.json"))
                 c = json.loads(cert_file.read_text())
             out[f"{f.stem}@{seed}"] = {
