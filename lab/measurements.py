@@ -29,6 +29,52 @@ PHASES: tuple[str, ...] = (
 
 
 @dataclass(frozen=True)
+class TighteningFigures:
+    """How the joint was tightened (``scenario.tightening``), measured, with what it is judged by.
+
+    Angles are in the task's sense from the start of the run [deg]; ``snug_angle_deg`` is the
+    tool's (A7's) angle where the measured torque first reached ``snug_torque_nm`` and
+    ``final_angle_deg`` how far the tool turned past it until the stop. Torques [N m] are A7's
+    joint torque sensor (``*_torque_nm``) and the thread's own reaction (``thread_*``, the
+    simulation's reference). ``clamp_force_n`` is the physics' (the seated joint's elongation),
+    ``clamp_force_from_torque_n`` what the nut factor makes of the final measured torque.
+    ``trace_*`` is the torque-angle curve of the tightening grip(s), one sample per control step.
+    """
+
+    strategy: str
+    target_torque_nm: float | None
+    torque_window_nm: tuple[float, float] | None
+    angle_window_deg: tuple[float, float] | None
+    snug_torque_nm: float
+    seat_deg: float | None
+    rate_nm_per_deg: float | None
+    nut_factor: float
+    diameter_mm: float
+    prevailing_torque_nm: float
+    seated: bool
+    snug_angle_deg: float | None
+    final_angle_deg: float | None
+    final_torque_nm: float
+    final_thread_torque_nm: float
+    peak_torque_nm: float
+    measured_rate_nm_per_deg: float | None
+    clamp_force_n: float
+    clamp_force_from_torque_n: float
+    stopped_by: str
+    coulomb_bound_nm: float
+    grip_slip_deg: float
+    slip_max_deg: float
+    trace_angle_deg: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    trace_torque_nm: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    trace_thread_torque_nm: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    @property
+    def tightens(self) -> bool:
+        """True for the strategies that stop on the measured torque."""
+        return self.strategy != "angle"
+
+
+@dataclass(frozen=True)
 class ExecutionFigures:
     """Everything measured in the physics run, in the report's units.
 
@@ -78,10 +124,14 @@ class ExecutionFigures:
     #: ``regrasp_disturbance_deg`` (|object turn| from the grip's end to the next grip's
     #: start, or to the end of the run after the last).
     grips: tuple[dict[str, float], ...] = ()
+    #: The tightening's figures (``scenario.tightening``), or None; reported as its own block.
+    tightening: TighteningFigures | None = None
 
     def as_dict(self) -> dict[str, object]:
-        """JSON-ready dict: infinities (no obstacle) become ``None``."""
+        """JSON-ready dict: infinities (no obstacle) become ``None``; without ``tightening``
+        (the report's own ``tightening`` block)."""
         out = asdict(self)
+        out.pop("tightening")
 
         def clean(v: object) -> object:
             if isinstance(v, float) and not math.isfinite(v):

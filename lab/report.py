@@ -29,6 +29,7 @@ import numpy as np
 import lab
 from lab.paths import REPO_ROOT, URDF_DIR
 from lab.scenario import Scenario
+from lab.tightening_verdict import tightening_block
 
 if TYPE_CHECKING:
     from lab.demo.data import DemoSet
@@ -94,6 +95,7 @@ def skeleton(scenario: Scenario) -> dict[str, Any]:
         },
         "reachability": {},
         "execution": None,
+        "tightening": None,
         "timings_s": {k: 0.0 for k in TIMING_KEYS},
         "recording": None,
         "provenance": {},
@@ -209,6 +211,7 @@ def fill_execution(report: dict[str, Any], execution: Execution) -> None:
     ex["steps"] = dict(execution.steps)
     ex["solver_iterations"] = dict(execution.solver_iterations)
     report["execution"] = ex
+    report["tightening"] = tightening_block(f.tightening)
 
 
 def finish(report: dict[str, Any], failures: list[str]) -> None:

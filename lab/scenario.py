@@ -23,6 +23,16 @@ from lab import catalog
 from lab.learner_needs import METHODS
 from lab.models.objects import object_model
 from lab.scenario_yaml import DocumentError, read_document, shorten
+from lab.tightening import (
+    A7_MAX_TORQUE_NM,
+    DEFAULT_ANGLE_WINDOW_DEG,
+    DEFAULT_TORQUE_WINDOW_SHARE,
+    STOP_MARGIN_DEG,
+    JointGeometry,
+    joint_geometry,
+    nut_factor,
+    rate_nm_per_deg,
+)
 
 #: Reach check: the wrist point (A6 axis) must lie within this distance of the A2 axis point.
 A2_POINT_M = np.array([0.0, 0.0, 0.340])
@@ -586,6 +596,189 @@ class Expect(_Model):
     )
 
 
+_TIGHTEN = "tightening strategies (torque, torque_angle)"
+
+
+class Tightening(_Model):
+    """How the joint is tightened and judged: the stop rule, the seat, the joint's stiffness.
+
+    ``angle`` turns by ``task.turn_deg`` as the learned twist does; ``torque`` stops when A7's
+    torque sensor reads the target torque; ``torque_angle`` turns to the snug torque, then by
+    ``final_angle_deg``. The learned twist is the motion; the stop is decided every control
+    step from the measured torque. Model and limits: docs/tightening.md.
+    """
+
+    strategy: Literal["angle", "torque", "torque_angle"] = Field(
+        "angle",
+        description="angle | torque | torque_angle: stop at task.turn_deg (the learned turn), "
+        "at target_torque_nm, or at final_angle_deg past the snug torque.",
+    )
+    target_torque_nm: Real(0.0, 100.0, open_lo=True) | None = Field(
+        None,
+        description="Target torque, N m, in (0, 100] and at most A7's 40 N m (the wrist turns "
+        "the part). The stop torque of 'torque'; the nominal final torque of 'torque_angle', "
+        "which a joint class is scaled by. Required for both, and for a joint class.",
+    )
+    torque_window_nm: tuple[Real(0.0, 100.0), Real(0.0, 100.0)] | None = Field(
+        None,
+        description="[low, high] the final torque must lie in, N m, each in [0, 100]; null: "
+        "target +-10 % for 'torque'. Required for 'torque_angle'.",
+    )
+    snug_torque_nm: Real(0.0, 100.0, open_lo=True) | None = Field(
+        None,
+        description="Snug torque, N m, in (0, 100]: the angle where the measured torque first "
+        "reaches it is the snug point. Above thread.friction_torque_nm (the running torque) "
+        "and below the target. Required for 'torque_angle'; for 'torque' it only marks the "
+        "snug point (null: 25 % of the target, at least 1.5 x the running torque).",
+    )
+    final_angle_deg: Real(0.0, 1080.0, open_lo=True) | None = Field(
+        None,
+        description="Angle past the snug point to stop at, deg, in (0, 1080]. Required for "
+        "'torque_angle'.",
+    )
+    angle_window_deg: tuple[Real(0.0, 1080.0), Real(0.0, 1080.0)] | None = Field(
+        None,
+        description="[low, high] the final angle past the snug point must lie in, deg; null: "
+        "final_angle_deg +-3 for 'torque_angle', not checked for 'torque'.",
+    )
+    joint: Literal["hard", "soft"] | None = Field(
+        None,
+        description="ISO 5393 joint class: hard (10 % to 100 % of the target within 30 deg) "
+        "or soft (over 324 deg); or state joint_rate_nm_per_deg instead. One of the two is "
+        "required once the joint seats.",
+    )
+    joint_rate_nm_per_deg: Real(0.0, 10.0, open_lo=True) | None = Field(
+        None,
+        description="Torque rise past the seat, N m per deg, in (0, 10]; instead of 'joint'.",
+    )
+    seat_deg: Real(0.0, 1080.0, open_lo=True) | None = Field(
+        None,
+        description="Turn from the start (task sense) at which the head or the cap meets the "
+        "fixture face, deg, in (0, 1080]; or state seat_advance_mm instead. Required for the "
+        "tightening strategies; with 'angle' the joint seats only when one is stated.",
+    )
+    seat_advance_mm: Real(0.0, 100.0, open_lo=True) | None = Field(
+        None,
+        description="Axial travel from the start until the head meets the face, mm, in "
+        "(0, 100]; instead of seat_deg (seat_deg = 360 x advance / pitch).",
+    )
+    nut_factor: Real(0.05, 0.5) | None = Field(
+        None,
+        description="K of T = K F d, in [0.05, 0.5] (about 0.2 dry steel); null: from "
+        "thread_friction and head_friction (ISO 16047).",
+    )
+    thread_friction: Real(0.02, 0.6) = Field(
+        0.14,
+        description="Friction coefficient in the thread flanks, in [0.02, 0.6] (0.14: "
+        "phosphated steel, lightly oiled).",
+    )
+    head_friction: Real(0.02, 0.6) = Field(
+        0.14,
+        description="Friction coefficient under the head (or the cap on its lip), in [0.02, 0.6].",
+    )
+
+    @model_validator(mode="after")
+    def _own(self) -> Tightening:
+        for key in ("torque_window_nm", "angle_window_deg"):
+            v = getattr(self, key)
+            if v is not None and not v[0] < v[1]:
+                raise _Problem(key, f"got {list(v)}; expected low < high")
+        if self.joint is not None and self.joint_rate_nm_per_deg is not None:
+            raise _Problem(
+                "joint_rate_nm_per_deg",
+                f"got {self.joint_rate_nm_per_deg:g} and joint {self.joint}; expected one of "
+                "the two (a class or a rate)",
+            )
+        if self.seat_deg is not None and self.seat_advance_mm is not None:
+            raise _Problem(
+                "seat_advance_mm",
+                f"got {self.seat_advance_mm:g} and seat_deg {self.seat_deg:g}; expected one of "
+                "the two",
+            )
+        t = self.target_torque_nm
+        if t is not None and t > A7_MAX_TORQUE_NM:
+            raise _Problem(
+                "target_torque_nm",
+                f"got {t:g}; expected at most {A7_MAX_TORQUE_NM:g} N m, A7's data-sheet torque "
+                "(the wrist turns the part, so a larger target is never reached)",
+            )
+        tight = self.strategy != "angle"
+        needed = {
+            "target_torque_nm": tight or self.joint is not None,
+            "torque_window_nm": self.strategy == "torque_angle",
+            "snug_torque_nm": self.strategy == "torque_angle",
+            "final_angle_deg": self.strategy == "torque_angle",
+        }
+        for key, need in needed.items():
+            if need and getattr(self, key) is None:
+                why = f"strategy {self.strategy}" if tight else "a joint class"
+                raise _Problem(key, f"got none; expected a value for {why}")
+        if tight and self.seat_deg is None and self.seat_advance_mm is None:
+            raise _Problem(
+                "seat_deg",
+                f"got none; expected seat_deg or seat_advance_mm for strategy {self.strategy} "
+                "(where the head meets the face)",
+            )
+        seats = self.seat_deg is not None or self.seat_advance_mm is not None
+        if seats and self.joint is None and self.joint_rate_nm_per_deg is None:
+            raise _Problem(
+                "joint",
+                "got none; expected a class (hard | soft) or joint_rate_nm_per_deg for a joint "
+                "that seats",
+            )
+        if t is not None and self.snug_torque_nm is not None and not self.snug_torque_nm < t:
+            raise _Problem(
+                "snug_torque_nm",
+                f"got {self.snug_torque_nm:g}; expected less than target_torque_nm {t:g}",
+            )
+        return self
+
+    # Derived figures (one definition, used by the physics, the stop and the verdict).
+    def seat_angle_deg(self, pitch_m: float) -> float | None:
+        """Where the joint seats, deg from the start in the task's sense (None: never)."""
+        if self.seat_deg is not None:
+            return float(self.seat_deg)
+        if self.seat_advance_mm is None or pitch_m <= 0.0:
+            return None
+        return 360.0 * self.seat_advance_mm / (pitch_m * 1000.0)
+
+    def rate_nm_per_deg(self) -> float:
+        """Torque rise past the seat [N m/deg] (the stated rate or the class's)."""
+        return rate_nm_per_deg(self.joint, self.joint_rate_nm_per_deg, self.target_torque_nm)
+
+    def snug_nm(self, prevailing_nm: float) -> float:
+        """The snug torque: stated, else 25 % of the target, at least 1.5 x the running torque
+        (A7's sensor reads the running torque plus the wrist's own friction and inertia)."""
+        if self.snug_torque_nm is not None:
+            return float(self.snug_torque_nm)
+        return max(0.25 * (self.target_torque_nm or 0.0), 1.5 * prevailing_nm)
+
+    def torque_window(self) -> tuple[float, float] | None:
+        if self.torque_window_nm is not None:
+            return (float(self.torque_window_nm[0]), float(self.torque_window_nm[1]))
+        if self.strategy == "torque" and self.target_torque_nm is not None:
+            share = DEFAULT_TORQUE_WINDOW_SHARE
+            return (self.target_torque_nm * (1 - share), self.target_torque_nm * (1 + share))
+        return None
+
+    def angle_window(self) -> tuple[float, float] | None:
+        if self.angle_window_deg is not None:
+            return (float(self.angle_window_deg[0]), float(self.angle_window_deg[1]))
+        if self.strategy == "torque_angle" and self.final_angle_deg is not None:
+            half = DEFAULT_ANGLE_WINDOW_DEG
+            return (self.final_angle_deg - half, self.final_angle_deg + half)
+        return None
+
+    def k_and_geometry(self, scenario: Scenario) -> tuple[float, JointGeometry]:
+        """The nut factor K (stated or from the frictions) and the joint's geometry."""
+        obj = scenario.object
+        geo = joint_geometry(obj.kind, getattr(obj, "size", None), scenario.pitch_m)
+        k = self.nut_factor
+        if k is None:
+            k = nut_factor(geo, self.thread_friction, self.head_friction)
+        return float(k), geo
+
+
 class Scenario(_Model):
     """One validated scenario file."""
 
@@ -617,6 +810,11 @@ class Scenario(_Model):
     checks: Checks = Field(Checks(), description="Margins of the candidate checks.")
     expect: Expect = Field(
         Expect(), description="What the verdict and the regression test require."
+    )
+    tightening: Tightening | None = Field(
+        None,
+        description="How the joint is tightened and judged (strategy, seat, stiffness, "
+        "torque and angle windows); null: turn by task.turn_deg, nothing seats.",
     )
 
     @model_validator(mode="before")
@@ -670,7 +868,61 @@ class Scenario(_Model):
         self._check_obstacle_names()
         self._check_twist_length()
         self._check_rollout_steps()
+        self._check_tightening()
         return self
+
+    def _check_tightening(self) -> None:
+        """A tightening needs a thread driven in, and room in the learned turn for its stop."""
+        t = self.tightening
+        if t is None:
+            return
+        if self.thread is None:
+            raise _Problem(
+                "tightening",
+                f"got a 'tightening' block; expected none for a {self.object.kind} (no thread "
+                "to seat)",
+            )
+        seat = t.seat_angle_deg(self.pitch_m)
+        if seat is None:
+            return
+        if self.expected_advance_m >= 0.0:
+            raise _Problem(
+                "task.direction",
+                f"got {self.task.direction} with a {self.thread.hand}-hand thread; expected the "
+                "sense that drives the thread in, for a joint that seats",
+            )
+        prevailing = self.thread.friction_torque_nm
+        where = "seat_deg" if t.seat_deg is not None else "seat_advance_mm"
+        if t.strategy == "angle":
+            return
+        if not seat < self.task.turn_deg:
+            raise _Problem(
+                f"tightening.{where}",
+                f"got a seat at {seat:g} deg; expected less than task.turn_deg "
+                f"{self.task.turn_deg:g} (the head meets the face within the learned turn)",
+            )
+        rate = t.rate_nm_per_deg()
+        snug = t.snug_nm(prevailing)
+        if not snug > prevailing:
+            raise _Problem(
+                "tightening.snug_torque_nm",
+                f"got {snug:g}; expected more than thread.friction_torque_nm {prevailing:g} "
+                "(the running torque would read as snug before the head seats)",
+            )
+        target = float(t.target_torque_nm or 0.0)
+        if t.strategy == "torque":
+            stop = seat + max(target - prevailing, 0.0) / rate
+        else:
+            hi = t.angle_window()
+            stop = seat + (snug - prevailing) / rate + max(t.final_angle_deg or 0.0, hi[1])
+        if stop + STOP_MARGIN_DEG > self.task.turn_deg:
+            raise _Problem(
+                "task.turn_deg",
+                f"got {self.task.turn_deg:g}; expected at least {stop + STOP_MARGIN_DEG:.0f} "
+                f"deg: the {t.strategy} stop is planned at {stop:.0f} deg (seat {seat:g} deg, "
+                f"{rate:.4g} N m/deg), and the learned turn must outlast it by "
+                f"{STOP_MARGIN_DEG:g} deg",
+            )
 
     def _check_rollout_steps(self) -> None:
         dmp, tau = self.learner.dmp, self.demonstrator.approach_duration_s[1]

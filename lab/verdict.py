@@ -4,7 +4,9 @@ The defaults every scenario must meet: turned angle within ±3° of the target, 
 advance within 0.1 mm of pitch × turns, slip ≤ 2°, executed end error ≤ 0.1 %, executed clearance
 ≥ the margin, no obstacle contact, no joint over its position, speed or torque limit, the grip
 force reached, the faucet's end stop never passed. Every failed expectation is listed, not only
-the first, so a user sees all that went wrong in one run. What the scenario states about the plan
+the first, so a user sees all that went wrong in one run. A tightening that stops on torque
+(``scenario.tightening``) is judged by its own OK/NOK reasons instead of the turned angle, each
+failure starting ``tightening NOK:``. What the scenario states about the plan
 (the selected method, whether the plain DMP path collides) is judged too (:func:`judge_plan`),
 so a stated expectation is never checked only by a test.
 """
@@ -20,6 +22,7 @@ from lab.check.limits import LIMIT_TOLERANCE, at_limit, over_limit
 from lab.measurements import ExecutionFigures
 from lab.models.robot import robot_description
 from lab.scenario import Scenario
+from lab.tightening_verdict import tightening_reasons
 
 if TYPE_CHECKING:
     from lab.check import CandidateCheck, Selection
@@ -50,8 +53,11 @@ def judge(scenario: Scenario, figures: ExecutionFigures) -> Verdict:
         fails.append("not executed: the plan was rejected")
         return Verdict(False, fails)
 
+    tf = f.tightening
     err = f.turned_angle_deg - f.target_angle_deg
-    if not abs(err) <= ex.turned_angle_tol_deg:
+    if tf is not None and tf.tightens:
+        fails.extend(f"tightening NOK: {r}" for r in tightening_reasons(tf))
+    elif not abs(err) <= ex.turned_angle_tol_deg:
         fails.append(
             f"turned {f.turned_angle_deg:.2f} deg, target {f.target_angle_deg:.2f} deg "
             f"(off by {err:+.2f} deg > ±{ex.turned_angle_tol_deg} deg allowed)"

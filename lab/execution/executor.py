@@ -11,7 +11,9 @@ import numpy as np
 from lab.check.twist import TwistPlan, TwistProfile, check_twist
 from lab.execution import phases
 from lab.execution.plan import ExecutionPlan
-from lab.measurements import ExecutionFigures, Trace
+from lab.execution.tightening_figures import seated_advance_m, tightening_figures
+from lab.execution.tightening_stop import TighteningMonitor
+from lab.measurements import ExecutionFigures, TighteningFigures, Trace
 from lab.models.objects import object_model
 from lab.scenario import Scenario
 from lab.sim.ik import IKSolver
@@ -59,6 +61,7 @@ class _Measured:
     release_disturbance: float
     retimed: dict[str, float]
     grips: tuple[dict[str, float], ...] = ()
+    tightening: TighteningFigures | None = None
 
 
 def execute(
@@ -158,6 +161,7 @@ def _run_phases(
     psi = kin.psi_ref
     grip_forces: list[float] = []
     grips: list[_Grip] = []
+    monitor = TighteningMonitor.for_scenario(scenario, lead)
     for i, seg in enumerate(segments):
         adv = world.object_advance()
         if i == 0:
@@ -167,12 +171,24 @@ def _run_phases(
         grip_forces.append(phases.close(run, scenario, q_grip, "close" if i == 0 else "regrip"))
         run.start_grip()
         start = (world.object_angle(), world.object_advance())
+        if monitor is not None:
+            monitor.begin_grip(start[0], float(r.arm_q()[6]))
         q_last, psi = phases.twist(
-            run, kin, twist.profile, seg, warp=len(segments) > 1, lead=lead, psi=psi, q_grip=q_grip
+            run,
+            kin,
+            twist.profile,
+            seg,
+            warp=len(segments) > 1,
+            lead=lead,
+            psi=psi,
+            q_grip=q_grip,
+            monitor=monitor,
         )
         slip = run.end_grip()
         grips.append(_Grip(start, (world.object_angle(), world.object_advance()), slip))
         phases.release(run, q_last, opening)
+        if monitor is not None and monitor.stopped:
+            break  # tightened: the strokes left are not needed
         if seg.turn_back_rad != 0.0:
             psi = phases.turn_back(run, kin, psi, seg.turn_back_rad)
     theta_release = world.object_angle()
@@ -188,6 +204,15 @@ def _run_phases(
         release_disturbance=abs(theta_end - theta_release),
         retimed=_retimed(approach_scale, twist),
         grips=_grip_figures(grips, theta_end, scenario.turn_sign),
+        tightening=None
+        if monitor is None
+        else tightening_figures(
+            scenario,
+            monitor,
+            world,
+            grip_force_n=min(grip_forces),
+            grip_slip_deg=math.degrees(max(g.slip for g in grips)),
+        ),
     )
 
 
@@ -238,7 +263,7 @@ def _figures(
         target_angle_deg=float(scenario.task.turn_deg),
         turned_angle_deg=math.degrees(m.turned) * scenario.turn_sign,
         axial_advance_mm=m.advance * 1000.0,
-        expected_advance_mm=scenario.expected_advance_m * 1000.0,
+        expected_advance_mm=seated_advance_m(scenario) * 1000.0,
         slip_deg=math.degrees(run.slip_total),
         regrasps=twist.regrasps if executed else 0,
         grip_force_commanded_n=float(scenario.grasp.force_n),
@@ -265,6 +290,7 @@ def _figures(
         retimed=dict(m.retimed),
         grasp_yaw=None if choice is None else choice.as_dict(),
         grips=m.grips,
+        tightening=m.tightening,
     )
 
 

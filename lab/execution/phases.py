@@ -13,6 +13,7 @@ import numpy as np
 
 from lab.check.twist import WRIST_SPEED_FRACTION, AxisKinematics, Segment, TwistProfile
 from lab.execution.paths import JointPath, min_jerk, retime, trim_still_tail
+from lab.execution.tightening_stop import TighteningMonitor
 from lab.scenario import Scenario
 from lab.sim.runner import Runner
 
@@ -166,6 +167,7 @@ def twist(
     lead: float,
     psi: float,
     q_grip: np.ndarray,
+    monitor: TighteningMonitor | None = None,
 ) -> tuple[np.ndarray, float]:
     """One gripped stroke: A7 follows the profile over ``seg``, A1..A6 the thread's advance.
 
@@ -174,6 +176,9 @@ def twist(
     moving) the stroke is re-timed by a minimum-jerk time warp so it starts and stops at rest
     (angles in the learned order, never faster than the learned peak rate). Returns the last
     commanded joints (7,) rad, held for ``STROKE_HOLD_S``, and the yaw [rad] they command.
+    A ``monitor`` (a tightening) reads A7's torque every control step and may stop the stroke
+    there; the arm then holds that step's command. It also keeps the followed advance at the
+    seat, where the head rests on the face.
     """
     run.begin("twist", CONTACT_SOLVER_ITERATIONS)
     world, every = run.world, run.sample_every
@@ -191,10 +196,15 @@ def twist(
         if run.grip is not None and k % every == 0:
             g = run.grip
             slip = (g.psi - g.psi0) - (world.object_angle() - g.theta0)
-        q_cmd = kin.q(adv_grip + lead * (turn - slip), psi + turn)
+        adv = adv_grip + lead * (turn - slip)
+        if monitor is not None:
+            adv = monitor.limit_advance(adv)
+        q_cmd = kin.q(adv, psi + turn)
         run.command_arm(q_cmd, (q_cmd - q_prev) / run.dt)
         q_prev = q_cmd
-        run.step()
+        states = run.step()
+        if monitor is not None and monitor.observe(states, world.thread):
+            break
     hold(run, q_prev, STROKE_HOLD_S)
     return q_prev, psi + turn
 

@@ -11,6 +11,13 @@ An optional end stop (the faucet) is enforced here too, because PyBullet joint l
 at a stop the turn joint's motor switches to a strong position hold (and the URDF limit helps);
 the stop is also *checked* after every step (``end_stop_exceeded``, latched) so a handle forced
 through it is reported, not hidden.
+
+An optional seat (``lab.tightening.Seating``) makes the joint tighten: once the part has turned
+``seat_rad`` in the tightening sense its head (or the cap) rests on the face, the advance stops
+there, and the turn joint's friction motor resists with the running torque plus
+``rate * (angle past the seat)``. The motor is the joint: the pads, the wrist and A7's drive feel
+that torque through the contacts, so the grip can slip under it. A velocity motor resists but
+never pushes back, so a tightened part stays tightened when released (self-locking thread).
 """
 
 from __future__ import annotations
@@ -21,6 +28,7 @@ from dataclasses import dataclass, field
 import pybullet as pb
 
 from lab.models.objects import END_STOP_TOLERANCE_DEG
+from lab.tightening import Seating
 
 #: Prismatic thread motor: position gain, velocity gain, force limit [N].
 THREAD_POSITION_GAIN = 1.0
@@ -46,6 +54,10 @@ class ScrewThread:
     stop_range_rad: tuple[float, float] | None = None
     #: Physics step [s], to look one step ahead at the end stop.
     dt: float = 1.0 / 240.0
+    #: Where and how stiffly the joint seats, or None: the thread runs free (constant friction).
+    seating: Seating | None = None
+    _tau: float = field(default=0.0, init=False)
+    _motor_force: float = field(default=0.0, init=False)
     _angle: float = field(default=0.0, init=False)
     _raw: float = field(default=0.0, init=False)
     _raw0: float = field(default=0.0, init=False)
@@ -65,17 +77,45 @@ class ScrewThread:
 
     def _read(self) -> tuple[float, float]:
         s = pb.getJointState(self.body, self.turn_joint, physicsClientId=self.client)
+        self._tau = float(s[3])
         return float(s[0]), float(s[1])
 
     def _set_friction_motor(self) -> None:
+        force = self.resisting_torque_nm()
+        self._motor_force = force
         pb.setJointMotorControl2(
             self.body,
             self.turn_joint,
             pb.VELOCITY_CONTROL,
             targetVelocity=0.0,
-            force=self.friction_torque_nm,
+            force=force,
             physicsClientId=self.client,
         )
+
+    def past_seat_rad(self) -> float:
+        """How far the part has turned past its seat in the tightening sense [rad] (0 before)."""
+        st = self.seating
+        if st is None:
+            return 0.0
+        return max(st.sense * self._angle - st.seat_rad, 0.0)
+
+    def resisting_torque_nm(self) -> float:
+        """The torque the joint resists a turn with now: running torque + seat rise [N m]."""
+        st = self.seating
+        if st is None:
+            return self.friction_torque_nm
+        return self.friction_torque_nm + st.rate_nm_per_rad * self.past_seat_rad()
+
+    def clamp_force_n(self) -> float:
+        """Clamp force the seated joint holds [N]: ``rate / (K d)`` per rad past the seat."""
+        st = self.seating
+        return 0.0 if st is None else st.clamp_n_per_rad * self.past_seat_rad()
+
+    def reaction_torque_nm(self) -> float:
+        """The turn motor's torque of the last step, in the tightening sense [N m] (what the
+        joint pushed back with: the simulation's own reference for A7's torque sensor)."""
+        sense = 1.0 if self.seating is None else self.seating.sense
+        return -sense * self._tau
 
     def sync(self) -> None:
         """Read the turn joint (call after every ``stepSimulation``).
@@ -103,12 +143,19 @@ class ScrewThread:
         """
         if resync:
             self.sync()
+        theta, omega = self._coupled_angle(), self._omega
+        st = self.seating
+        if st is not None:
+            if theta != self._angle:  # the head rests on the face: no more advance
+                omega = 0.0
+            if self.resisting_torque_nm() != self._motor_force and not self._holding:
+                self._set_friction_motor()
         pb.setJointMotorControl2(
             self.body,
             self.advance_joint,
             pb.POSITION_CONTROL,
-            targetPosition=self.lead_m_per_rad * self._angle,
-            targetVelocity=self.lead_m_per_rad * self._omega,
+            targetPosition=self.lead_m_per_rad * theta,
+            targetVelocity=self.lead_m_per_rad * omega,
             positionGain=THREAD_POSITION_GAIN,
             velocityGain=THREAD_VELOCITY_GAIN,
             force=THREAD_FORCE_N,
@@ -163,9 +210,17 @@ class ScrewThread:
         s = pb.getJointState(self.body, self.advance_joint, physicsClientId=self.client)
         return float(s[0])
 
+    def _coupled_angle(self) -> float:
+        """The angle the advance follows [rad]: the turn, held at the seat once seated."""
+        st = self.seating
+        if st is not None and st.sense * self._angle > st.seat_rad:
+            return st.sense * st.seat_rad
+        return self._angle
+
     def coupling_error(self) -> float:
-        """``advance - lead * angle`` [m], with both read now (µm when the thread works)."""
-        return self.advance() - self.lead_m_per_rad * self._angle
+        """``advance - lead * angle`` [m] (the angle held at a seat), with both read now (µm
+        when the thread works)."""
+        return self.advance() - self.lead_m_per_rad * self._coupled_angle()
 
     def end_stop_exceeded(self, tolerance_rad: float = END_STOP_TOLERANCE_RAD) -> bool:
         """True once the turn has been past an end stop by more than ``tolerance_rad``.

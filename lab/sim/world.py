@@ -27,6 +27,7 @@ from lab.sim.objects import (
 )
 from lab.sim.robot import RobotModel, load_robot
 from lab.sim.screw_thread import ScrewThread
+from lab.tightening import seating
 
 DT = 1.0 / 240.0
 GRAVITY = (0.0, 0.0, -9.81)
@@ -239,6 +240,7 @@ def _screw_thread(scenario: Scenario, obj: ObjectBodies, client: int) -> ScrewTh
         friction_torque_nm=obj.friction_torque_nm,
         stop_range_rad=object_model(scenario).stop_range_rad(scenario.turn_sign),
         dt=DT,
+        seating=seating(scenario),
     )
 
 

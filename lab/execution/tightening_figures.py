@@ -1,0 +1,105 @@
+"""The tightening's figures from what the monitor read: snug point, final torque and angle,
+clamp force, the measured torque rate and the grip's Coulomb bound (docs/tightening.md)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from lab import catalog
+from lab.execution.tightening_stop import TighteningMonitor
+from lab.measurements import TighteningFigures
+from lab.models.objects import object_model
+from lab.scenario import Scenario
+from lab.sim.world import World
+from lab.tightening import PAD_FRICTION, clamp_force_n
+
+#: The torque rate is fitted where the measured torque is between these shares of its rise from
+#: the running torque to its peak: away from the knee at the seat and from the stop.
+RATE_FIT_SHARES = (0.2, 0.9)
+
+
+def seated_advance_m(scenario: Scenario) -> float:
+    """The advance a run should end with [m]: pitch x turn, or up to the seat if it comes first."""
+    t = scenario.tightening
+    full = scenario.expected_advance_m
+    seat = None if t is None else t.seat_angle_deg(scenario.pitch_m)
+    if seat is None or (t is not None and t.strategy == "angle" and seat >= scenario.task.turn_deg):
+        return full
+    return full * seat / scenario.task.turn_deg
+
+
+def coulomb_bound_nm(scenario: Scenario, grip_force_n: float) -> float:
+    """What two pads pressing ``grip_force_n`` each hold by friction alone: ``2 mu F r`` [N m],
+    ``mu`` the pad's and the part's friction multiplied (PyBullet's rule), ``r`` half the width
+    between the pads (a hex head's flats also hold by form, so it holds somewhat more)."""
+    mu = PAD_FRICTION * catalog.MATERIALS[scenario.object.material].friction
+    r = object_model(scenario).grip_width_m / 2.0
+    return 2.0 * mu * grip_force_n * r
+
+
+def measured_rate(angle_deg: np.ndarray, torque_nm: np.ndarray, prevailing: float) -> float | None:
+    """Least-squares slope of torque over angle on the seated rise [N m/deg], None if too few."""
+    if torque_nm.size < 4:
+        return None
+    peak = float(torque_nm.max())
+    lo, hi = (prevailing + s * (peak - prevailing) for s in RATE_FIT_SHARES)
+    last = int(np.argmax(torque_nm))
+    sel = np.zeros(torque_nm.size, dtype=bool)
+    sel[: last + 1] = True
+    sel &= (torque_nm >= lo) & (torque_nm <= hi)
+    if sel.sum() < 4 or np.ptp(angle_deg[sel]) <= 0.0:
+        return None
+    return float(np.polyfit(angle_deg[sel], torque_nm[sel], 1)[0])
+
+
+def tightening_figures(
+    scenario: Scenario,
+    monitor: TighteningMonitor,
+    world: World,
+    *,
+    grip_force_n: float,
+    grip_slip_deg: float,
+) -> TighteningFigures:
+    """The figures of a tightening run (called once the last grip has released)."""
+    t = scenario.tightening
+    assert t is not None and scenario.thread is not None
+    k, geo = t.k_and_geometry(scenario)
+    prevailing = float(scenario.thread.friction_torque_nm)
+    angle = np.asarray(monitor.angle_deg, dtype=float)
+    torque = np.asarray(monitor.torque_nm, dtype=float)
+    thread = np.asarray(monitor.thread_nm, dtype=float)
+    end = monitor.stop_index if monitor.stop_index is not None else angle.size - 1
+    snug = monitor.snug_index
+    seat = t.seat_angle_deg(scenario.pitch_m)
+    final_torque = float(torque[end]) if end >= 0 else math.nan
+    rate = None if seat is None else t.rate_nm_per_deg()
+    return TighteningFigures(
+        strategy=t.strategy,
+        target_torque_nm=t.target_torque_nm,
+        torque_window_nm=t.torque_window(),
+        angle_window_deg=t.angle_window(),
+        snug_torque_nm=t.snug_nm(prevailing),
+        seat_deg=seat,
+        rate_nm_per_deg=rate,
+        nut_factor=k,
+        diameter_mm=geo.diameter * 1000.0,
+        prevailing_torque_nm=prevailing,
+        seated=world.thread.past_seat_rad() > 0.0,
+        snug_angle_deg=None if snug is None else float(angle[snug]),
+        final_angle_deg=None if snug is None or end < 0 else float(angle[end] - angle[snug]),
+        final_torque_nm=final_torque,
+        final_thread_torque_nm=float(thread[end]) if end >= 0 else math.nan,
+        peak_torque_nm=float(torque.max()) if torque.size else math.nan,
+        measured_rate_nm_per_deg=None if seat is None else measured_rate(angle, torque, prevailing),
+        clamp_force_n=world.thread.clamp_force_n(),
+        clamp_force_from_torque_n=clamp_force_n(final_torque, prevailing, k, geo.diameter),
+        stopped_by=monitor.stopped_by,
+        coulomb_bound_nm=coulomb_bound_nm(scenario, grip_force_n),
+        grip_slip_deg=grip_slip_deg,
+        slip_max_deg=float(scenario.expect.slip_max_deg),
+        trace_angle_deg=angle,
+        trace_torque_nm=torque,
+        trace_thread_torque_nm=thread,
+    )
