@@ -36,17 +36,17 @@ def tightening_reasons(tf: TighteningFigures) -> list[str]:
         )
     if not tf.tightens:
         return out
+    if tf.strategy == "torque" and tf.stopped_by != "torque":
+        out.append(
+            f"target torque not reached: peak {tf.peak_torque_nm:.2f} N m of "
+            f"{tf.target_torque_nm:.2f} N m when the learned turn ended"
+        )
     if tf.snug_angle_deg is None:
         out.append(
             f"never snug: the measured torque (peak {tf.peak_torque_nm:.2f} N m) never reached "
             f"the snug torque {tf.snug_torque_nm:.2f} N m"
         )
         return out
-    if tf.strategy == "torque" and tf.stopped_by != "torque":
-        out.append(
-            f"target torque not reached: peak {tf.peak_torque_nm:.2f} N m of "
-            f"{tf.target_torque_nm:.2f} N m when the learned turn ended"
-        )
     if tf.stopped_by != "end of turn" and not tf.seated:
         out.append(
             f"torque before snug: stopped on {tf.stopped_by} at {tf.final_torque_nm:.2f} N m "

@@ -1,0 +1,38 @@
+# Expected to FAIL (NOK): an M24 steel bolt to 20 N m with the gripper's lightest grip, 20 N per
+# pad. The pads cannot transmit it: they slip (in the physics between 4 and 12 N m, far above the friction-
+# only bound 2 mu F r = 0.5 N m, because the hex also holds by form), the target is never reached,
+# and the report says NOK: grip slipped, target torque not reached (tests/scenarios/).
+name: bolt_m24_torque_weak_grip
+description: M24 steel bolt to 20 N m with a 20 N grip; the pads slip (expected NOK)
+seed: 26
+
+object:
+  kind: bolt
+  size: M24
+  material: steel
+  pose:
+    position_m: [-0.59529, -0.06836, 0.2780]
+
+thread:
+  friction_torque_nm: 0.8
+
+task:
+  turn_deg: 300
+  start:
+    position_m: [-0.40, 0.35, 0.52]
+
+grasp:
+  force_n: 20                      # the 2F-85's least force
+
+demonstrator:
+  twist_count: 4                   # the failure is in physics, not learning: fewer demonstrations
+
+tightening:
+  strategy: torque
+  target_torque_nm: 20.0
+  joint: hard
+  seat_deg: 150
+  snug_torque_nm: 2.0
+
+expect:
+  passed: false
