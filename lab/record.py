@@ -52,6 +52,7 @@ from rerun.chunk import RrdReader
 from scipy.spatial.transform import Rotation
 
 from lab.models.robot import robot_description
+from lab.record_tightening import log_tightening, tightening_views
 
 if TYPE_CHECKING:
     from lab.execution import Execution
@@ -254,6 +255,8 @@ class RecordingData:
     plots: tuple[Plot, ...] = ()
     phases: tuple[Phase, ...] = ()
     focus: np.ndarray | None = None
+    #: The report's ``tightening`` block (lab/record_tightening.py draws it), or None.
+    tightening: dict[str, Any] | None = None
 
 
 def _quat_xyzw(R: np.ndarray) -> np.ndarray:
@@ -315,7 +318,7 @@ def _scene_view(p: str, name: str, focus: Sequence[float] | None) -> rrb.Spatial
 
 
 def _tabs(
-    p: str, plots: Sequence[str], name: str, *, profile: bool
+    p: str, plots: Sequence[str], name: str, *, profile: bool, tightening: bool = False
 ) -> list[rrb.Container | rrb.View]:
     """The right-hand tabs: task figures, A1..A7, torques, learned twist, verdict, provenance."""
 
@@ -350,6 +353,7 @@ def _tabs(
                 name="learned twist",
             )
         )
+    tabs.extend(tightening_views(p, tightening))
     tabs.append(rrb.TextDocumentView(origin=f"{p}/verdict", name=f"{name}verdict"))
     tabs.append(rrb.TextDocumentView(origin=f"{p}/provenance", name="provenance"))
     return tabs
@@ -364,6 +368,7 @@ def layout(
     focus: Sequence[float] | None = None,
     title: str = "",
     active_tab: str | None = None,
+    tightening: bool = False,
 ) -> rrb.Container:
     """One recording's views under entity ``prefix`` ("" for a file of its own).
 
@@ -375,7 +380,7 @@ def layout(
     p = prefix.rstrip("/")
     name = f"{title}: " if title else ""
     scene = _scene_view(p, name, focus)
-    tabs = _tabs(p, plots, name, profile=profile)
+    tabs = _tabs(p, plots, name, profile=profile, tightening=tightening)
     names = [str(t.name) for t in tabs]
     active = next((i for i, n in enumerate(names) if active_tab and active_tab in n), 0)
     right: list[rrb.Container | rrb.View] = [rrb.Tabs(*tabs, active_tab=active)]
@@ -406,6 +411,7 @@ def blueprint(data: RecordingData) -> rrb.Blueprint:
         profile=data.profile is not None,
         phases=bool(data.phases),
         focus=data.focus,
+        tightening=data.tightening is not None,
     )
     return panels(root)
 
@@ -918,6 +924,7 @@ def write_recording(path: str | Path, data: RecordingData) -> Path:
             _log_key(rec, data)
             _log_plots(rec, data.plots)
             _log_phases(rec, data.phases)
+            log_tightening(rec, data.tightening)
         os.replace(tmp, path)
     finally:
         if tmp.exists():
@@ -993,6 +1000,7 @@ def recording_data(results: RunResults, report: dict[str, Any]) -> RecordingData
         candidates=_candidates(results, report),
         profile=_twist_profile(skill, sc.turn_sign) if skill is not None else None,
         focus=np.asarray(sc.T_base_object()[:3, 3], dtype=float),
+        tightening=report.get("tightening"),
     )
 
 

@@ -137,3 +137,14 @@ def seating(scenario: Any) -> Seating | None:
         rate_nm_per_rad=rate,
         clamp_n_per_rad=rate / (k * geo.diameter),
     )
+
+
+def seated_advance_m(scenario: Any) -> float:
+    """The advance a run should end with [m]: pitch x turn, or up to the seat if it comes first."""
+    t = scenario.tightening
+    full = scenario.expected_advance_m
+    seat = None if t is None else t.seat_angle_deg(scenario.pitch_m)
+    if seat is None:
+        return full
+    turn = scenario.task.turn_deg
+    return full * min(seat, turn) / turn

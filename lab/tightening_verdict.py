@@ -63,7 +63,8 @@ def tightening_reasons(tf: TighteningFigures) -> list[str]:
             f"angle window missed: {angle:.1f} deg past snug, window {_window(aw)} deg{early}"
         )
     tw, torque = tf.torque_window_nm, tf.final_torque_nm
-    if tw is not None and not tw[0] <= torque <= tw[1]:
+    unstopped = tf.stopped_by == "end of turn"  # its final torque is the motion's end, not a stop
+    if tw is not None and not unstopped and not tw[0] <= torque <= tw[1]:
         how = " (exceeded before the final angle)" if tf.stopped_by == "torque window" else ""
         out.append(
             f"torque window missed: final torque {torque:.2f} N m, window {_window(tw)} N m{how}"

@@ -1,9 +1,11 @@
-# Expected to FAIL (NOK): an M24 steel bolt to 20 N m with the gripper's lightest grip, 20 N per
-# pad. The pads cannot transmit it: they slip (in the physics between 4 and 12 N m, far above the friction-
-# only bound 2 mu F r = 0.5 N m, because the hex also holds by form), the target is never reached,
-# and the report says NOK: grip slipped, target torque not reached (tests/scenarios/).
+# Expected to FAIL (NOK): an M24 steel bolt to 30 N m with the gripper's lightest grip, 20 N per
+# pad. The pads cannot transmit it: they slip, the target is never reached, and the report says
+# NOK: grip slipped, target torque not reached (tests/scenarios/test_tightening.py). In the physics
+# the pads held 3.5 to 15 N m before slipping, far above the friction-only bound 2 mu F r = 0.5 N m
+# (the hex between the pads also holds by form; docs/tightening.md, limits), so the target is set
+# at three quarters of A7's 40 N m, well clear of that.
 name: bolt_m24_torque_weak_grip
-description: M24 steel bolt to 20 N m with a 20 N grip; the pads slip (expected NOK)
+description: M24 steel bolt to 30 N m with a 20 N grip; the pads slip (expected NOK)
 seed: 26
 
 object:
@@ -29,7 +31,7 @@ demonstrator:
 
 tightening:
   strategy: torque
-  target_torque_nm: 20.0
+  target_torque_nm: 30.0
   joint: hard
   seat_deg: 150
   snug_torque_nm: 2.0

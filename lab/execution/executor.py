@@ -11,7 +11,7 @@ import numpy as np
 from lab.check.twist import TwistPlan, TwistProfile, check_twist
 from lab.execution import phases
 from lab.execution.plan import ExecutionPlan
-from lab.execution.tightening_figures import seated_advance_m, tightening_figures
+from lab.execution.tightening_figures import tightening_figures
 from lab.execution.tightening_stop import TighteningMonitor
 from lab.measurements import ExecutionFigures, TighteningFigures, Trace
 from lab.models.objects import object_model
@@ -19,6 +19,7 @@ from lab.scenario import Scenario
 from lab.sim.ik import IKSolver
 from lab.sim.runner import Runner, place_robot
 from lab.sim.world import World
+from lab.tightening import seated_advance_m
 
 #: Pads stand off the part by this much per side when open [m].
 PAD_GAP_M = 0.006

@@ -180,7 +180,8 @@ def twist(
     there; the arm then holds that step's command. It also keeps the followed advance at the
     seat, where the head rests on the face.
     """
-    run.begin("twist", CONTACT_SOLVER_ITERATIONS)
+    seated = None if monitor is None else monitor.solver_iterations
+    run.begin("twist", seated or CONTACT_SOLVER_ITERATIONS)
     world, every = run.world, run.sample_every
     adv_grip = world.object_advance()
     a0 = profile.at(seg.t0)

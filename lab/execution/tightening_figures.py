@@ -20,16 +20,6 @@ from lab.tightening import PAD_FRICTION, clamp_force_n
 RATE_FIT_SHARES = (0.2, 0.9)
 
 
-def seated_advance_m(scenario: Scenario) -> float:
-    """The advance a run should end with [m]: pitch x turn, or up to the seat if it comes first."""
-    t = scenario.tightening
-    full = scenario.expected_advance_m
-    seat = None if t is None else t.seat_angle_deg(scenario.pitch_m)
-    if seat is None or (t is not None and t.strategy == "angle" and seat >= scenario.task.turn_deg):
-        return full
-    return full * seat / scenario.task.turn_deg
-
-
 def coulomb_bound_nm(scenario: Scenario, grip_force_n: float) -> float:
     """What two pads pressing ``grip_force_n`` each hold by friction alone: ``2 mu F r`` [N m],
     ``mu`` the pad's and the part's friction multiplied (PyBullet's rule), ``r`` half the width

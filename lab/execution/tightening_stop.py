@@ -21,6 +21,11 @@ from dataclasses import dataclass, field
 from lab.scenario import Scenario
 from lab.sim.screw_thread import ScrewThread
 
+#: Contact solver iterations of a twist whose joint seats. With the usual 200, a seated joint
+#: driven through the pads gave way at 4-5 N m on some learned twists (its motor's reaction
+#: stayed below the resisting torque while the part turned: the solve had not converged);
+#: 600 held every one of them (docs/tightening.md).
+SEATED_SOLVER_ITERATIONS = 600
 #: Index of A7 in the arm's joint states; fields of one state: position, applied torque.
 A7 = 6
 _POSITION, _TORQUE = 0, 3
@@ -45,6 +50,8 @@ class TighteningMonitor:
     snug_index: int | None = None
     stop_index: int | None = None
     stopped_by: str = "end of turn"
+    #: Contact solver iterations the twist needs (None: the phase's usual ones).
+    solver_iterations: int | None = None
     _tool0: float = 0.0
     _q70: float = 0.0
 
@@ -67,6 +74,7 @@ class TighteningMonitor:
             final_angle_deg=t.final_angle_deg,
             torque_high_nm=None if window is None else window[1],
             seat_advance_m=seat_adv,
+            solver_iterations=None if seat is None else SEATED_SOLVER_ITERATIONS,
         )
 
     @property

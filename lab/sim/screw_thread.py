@@ -37,6 +37,12 @@ THREAD_FORCE_N = 5000.0
 #: End stop: holding torque of the stop [Nm] and the overshoot counted as "exceeded" [rad].
 END_STOP_TORQUE_NM = 30.0
 END_STOP_TOLERANCE_RAD = math.radians(END_STOP_TOLERANCE_DEG)
+#: Speed cap of a seated part's turn joint [rad/s]. PyBullet clamps a joint's speed before the
+#: constraint solve, which caps the torque a joint motor can resist at about I * v_max / dt:
+#: with the object's 500 rad/s (lab.sim.objects) and its 5e-5 kg m^2 that is ~6 N m, so a seated
+#: joint gave way at 4-6 N m whatever its stated rate (seen). 20 000 rad/s lifts the cap to
+#: ~240 N m, six times A7's 40 N m; a part never turns that fast, so nothing else changes.
+SEATED_MAX_JOINT_VELOCITY = 20_000.0
 
 
 @dataclass
@@ -72,6 +78,13 @@ class ScrewThread:
         if self.stop_range_rad is not None and not self.stop_range_rad[0] < self.stop_range_rad[1]:
             raise ValueError(f"end stop range {self.stop_range_rad} rad must have low < high")
         self._raw0 = self._raw = self._read()[0]
+        if self.seating is not None:
+            pb.changeDynamics(
+                self.body,
+                self.turn_joint,
+                maxJointVelocity=SEATED_MAX_JOINT_VELOCITY,
+                physicsClientId=self.client,
+            )
         self._set_friction_motor()
         self.update()
 
