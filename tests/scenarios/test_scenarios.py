@@ -19,6 +19,7 @@ from lab import report as rep
 from lab.learn.potentials import METHODS
 from lab.paths import SCENARIO_DIR
 from lab.scenario import load_scenario
+from lab.tightening import seated_advance_m
 
 SCENARIO_FILES = sorted(SCENARIO_DIR.glob("*.yaml"))
 
@@ -58,8 +59,9 @@ def test_key_figures_meet_the_expect_block(case) -> None:
     ex, a, tw = sc.expect, r["approach"], r["twist"]
     if not ex.passed:
         pytest.skip("this scenario is expected to fail; its figures are not bounded")
-    assert abs(tw["turned_angle_deg"] - sc.task.turn_deg) <= ex.turned_angle_tol_deg
-    assert abs(tw["axial_advance_mm"] - sc.expected_advance_m * 1e3) <= ex.advance_tol_mm
+    if sc.tightening is None or sc.tightening.strategy == "angle":  # a torque stop sets the angle
+        assert abs(tw["turned_angle_deg"] - sc.task.turn_deg) <= ex.turned_angle_tol_deg
+    assert abs(tw["axial_advance_mm"] - seated_advance_m(sc) * 1e3) <= ex.advance_tol_mm
     assert tw["slip_deg"] <= ex.slip_max_deg
     assert a["executed_end_error_pct"] <= ex.end_error_max_pct
     if sc.obstacles:
