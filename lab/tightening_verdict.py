@@ -21,6 +21,13 @@ TRACE_ANGLE_SHARE = 1.0 / 200.0
 TRACE_TORQUE_SHARE = 1.0 / 100.0
 
 
+#: How a twist ended that did not stop as its strategy meant to.
+_ENDED = {
+    "end of turn": "the learned turn ended",
+    "torque drop": "the torque dropped (the grip let go)",
+}
+
+
 def _window(w: tuple[float, float]) -> str:
     return f"[{w[0]:.2f}, {w[1]:.2f}]"
 
@@ -39,7 +46,7 @@ def tightening_reasons(tf: TighteningFigures) -> list[str]:
     if tf.strategy == "torque" and tf.stopped_by != "torque":
         out.append(
             f"target torque not reached: peak {tf.peak_torque_nm:.2f} N m of "
-            f"{tf.target_torque_nm:.2f} N m when the learned turn ended"
+            f"{tf.target_torque_nm:.2f} N m when {_ENDED[tf.stopped_by]}"
         )
     if tf.snug_angle_deg is None:
         out.append(
@@ -52,9 +59,9 @@ def tightening_reasons(tf: TighteningFigures) -> list[str]:
             f"torque before snug: stopped on {tf.stopped_by} at {tf.final_torque_nm:.2f} N m "
             "before the head seated"
         )
-    if tf.strategy == "torque_angle" and tf.stopped_by == "end of turn":
+    if tf.strategy == "torque_angle" and tf.stopped_by in _ENDED:
         out.append(
-            f"angle not reached: the learned turn ended {tf.final_angle_deg:.1f} deg past snug"
+            f"angle not reached: {_ENDED[tf.stopped_by]} {tf.final_angle_deg:.1f} deg past snug"
         )
     aw, angle = tf.angle_window_deg, tf.final_angle_deg
     if aw is not None and angle is not None and not aw[0] <= angle <= aw[1]:
@@ -63,7 +70,7 @@ def tightening_reasons(tf: TighteningFigures) -> list[str]:
             f"angle window missed: {angle:.1f} deg past snug, window {_window(aw)} deg{early}"
         )
     tw, torque = tf.torque_window_nm, tf.final_torque_nm
-    unstopped = tf.stopped_by == "end of turn"  # its final torque is the motion's end, not a stop
+    unstopped = tf.stopped_by in _ENDED  # its final torque is not a stop's
     if tw is not None and not unstopped and not tw[0] <= torque <= tw[1]:
         how = " (exceeded before the final angle)" if tf.stopped_by == "torque window" else ""
         out.append(

@@ -6,7 +6,8 @@ A7's angle, and next to them the thread's own reaction torque, the simulation's 
 sensor is compared with afterwards. ``torque`` stops at the first step whose measured torque
 reaches the target; ``torque_angle`` marks the snug point where the torque first reaches the snug
 torque and stops once the tool has turned ``final_angle_deg`` past it (or, early, when the torque
-passes the top of its window: the joint is harder than stated). ``angle`` never stops early.
+passes the top of its window: the joint is harder than stated). Both also stop at a torque drop
+(the grip let go). ``angle`` never stops early.
 
 Signs: A7 turning by +a yaws the tool about the object's +z by -a (the tool points down the
 axis), so in the task's sense (``turn_sign`` about +z) the tool angle is ``-turn_sign * dq7`` and
@@ -26,6 +27,10 @@ from lab.sim.screw_thread import ScrewThread
 #: stayed below the resisting torque while the part turned: the solve had not converged);
 #: 600 held every one of them (docs/tightening.md).
 SEATED_SOLVER_ITERATIONS = 600
+#: A torque that falls below this share of the grip's peak, once that peak has passed the snug
+#: torque, is a torque drop: the grip let go (a nutrunner's cam-out). The twist stops there, so
+#: the pads do not grind on and re-catch the head's next flats.
+TORQUE_DROP_SHARE = 0.5
 #: Index of A7 in the arm's joint states; fields of one state: position, applied torque.
 A7 = 6
 _POSITION, _TORQUE = 0, 3
@@ -54,6 +59,7 @@ class TighteningMonitor:
     solver_iterations: int | None = None
     _tool0: float = 0.0
     _q70: float = 0.0
+    _grip_peak: float = 0.0
 
     @classmethod
     def for_scenario(cls, scenario: Scenario, lead_m_per_rad: float) -> TighteningMonitor | None:
@@ -85,6 +91,7 @@ class TighteningMonitor:
         """A new grip starts: the tool angle continues from the object's (task sense)."""
         self._tool0 = self.sign * math.degrees(object_angle_rad)
         self._q70 = q7
+        self._grip_peak = 0.0
 
     def observe(self, states: tuple, thread: ScrewThread) -> bool:
         """One control step's reading; True when the twist must stop now."""
@@ -104,6 +111,11 @@ class TighteningMonitor:
         return stop is not None
 
     def _stop_reason(self, i: int, angle: float, torque: float) -> str | None:
+        if self.strategy == "angle":
+            return None
+        self._grip_peak = max(self._grip_peak, torque)
+        if self._grip_peak >= self.snug_nm and torque < TORQUE_DROP_SHARE * self._grip_peak:
+            return "torque drop"
         if self.strategy == "torque":
             assert self.target_nm is not None
             return "torque" if torque >= self.target_nm else None
