@@ -3,7 +3,8 @@
 # NOK: grip slipped, target torque not reached (tests/scenarios/test_tightening.py). In the physics
 # the pads held 3.5 to 15 N m before slipping, far above the friction-only bound 2 mu F r = 0.5 N m
 # (the hex between the pads also holds by form; docs/tightening.md, limits), so the target is set
-# at three quarters of A7's 40 N m, well clear of that.
+# at three quarters of A7's 40 N m, well clear of that. When the head lets go at such a torque
+# the release can jolt the arm's drives to their limits; the twist stops at the torque drop.
 name: bolt_m24_torque_weak_grip
 description: M24 steel bolt to 30 N m with a 20 N grip; the pads slip (expected NOK)
 seed: 26

@@ -4,6 +4,8 @@ scenario (``conftest.py``)."""
 
 from __future__ import annotations
 
+import re
+
 import pytest
 
 from lab import record as rec
@@ -47,9 +49,12 @@ def test_the_weak_grip_is_nok_because_the_pads_slip(scenario_runs) -> None:
     assert t["peak_torque_nm"] < sc.tightening.target_torque_nm
     assert any(x.startswith("grip slipped") for x in t["reasons"]), t["reasons"]
     assert any(x.startswith("target torque not reached") for x in t["reasons"]), t["reasons"]
-    # nothing else went wrong: the failures are the slip and what follows from it
+    assert t["stopped_by"] in ("torque drop", "end of turn")
+    # nothing else went wrong: the failures are the slip and what follows from it (the head
+    # let go at several N m at once, which can jolt the arm's drives to their limits)
     allowed = ("tightening NOK: grip slipped", "tightening NOK: target torque not reached", "slip ")
-    assert all(f.startswith(allowed) for f in r["failures"]), r["failures"]
+    jolt = re.compile(r"A[1-7] (torque .* \(saturated\)|speed .* data-sheet limit)")
+    assert all(f.startswith(allowed) or jolt.match(f) for f in r["failures"]), r["failures"]
 
 
 @pytest.mark.parametrize("name", [*OK, NOK])
