@@ -35,11 +35,19 @@ def _window(w: tuple[float, float]) -> str:
 def tightening_reasons(tf: TighteningFigures) -> list[str]:
     """Why the joint is NOK (empty: OK). ``angle`` strategy: only the grip is judged here."""
     out: list[str] = []
+    bound = (
+        f"peak torque {tf.peak_torque_nm:.2f} N m against the pads' Coulomb bound "
+        f"2 mu F r = {tf.coulomb_bound_nm:.2f} N m"
+    )
     if not tf.grip_slip_deg <= tf.slip_max_deg:
         out.append(
             f"grip slipped: {tf.grip_slip_deg:.2f} deg > {tf.slip_max_deg:g} deg while "
-            f"tightening; peak torque {tf.peak_torque_nm:.2f} N m against the pads' Coulomb "
-            f"bound 2 mu F r = {tf.coulomb_bound_nm:.2f} N m"
+            f"tightening; {bound}"
+        )
+    elif tf.stopped_by == "torque drop":  # a seated thread never loosens: the grip let go
+        out.append(
+            f"grip slipped: the torque dropped to {tf.final_torque_nm:.2f} N m and the twist "
+            f"stopped ({tf.grip_slip_deg:.2f} deg of slip by then); {bound}"
         )
     if not tf.tightens:
         return out

@@ -55,6 +55,9 @@ def test_each_nok_reason() -> None:
     assert slipped[0].startswith("grip slipped") and "Coulomb bound" in slipped[0]
     assert slipped[1].startswith("target torque not reached")
     assert len(slipped) == 2  # no window verdict on a torque that was never a stop
+    let_go = _reasons(stopped_by="torque drop", final_torque_nm=1.0, peak_torque_nm=3.0)
+    assert let_go[0].startswith("grip slipped: the torque dropped to 1.00 N m")
+    assert let_go[1].startswith("target torque not reached") and "grip let go" in let_go[1]
     assert _reasons(seated=False)[0].startswith("torque before snug")
     assert _reasons(final_torque_nm=4.6)[0].startswith("torque window missed")
     assert _reasons(snug_angle_deg=None)[0].startswith("never snug")
