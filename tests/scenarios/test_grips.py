@@ -52,11 +52,19 @@ def test_each_grip_turns_its_share_and_advances_by_the_lead(case) -> None:
     grips = r["execution"]["grips"]
     share = sc.task.turn_deg / len(grips)
     lead_mm_per_rad = 1000.0 * object_model(sc).lead_m_per_rad(sc.thread) * sc.turn_sign
+    # a tightening stops its last grip on torque, and the head stops advancing at the seat
+    stops = sc.tightening is not None and sc.tightening.strategy != "angle"
+    seat = math.inf if sc.tightening is None else sc.tightening.seat_angle_deg(sc.pitch_m)
+    seat = math.inf if seat is None else seat
+    start = 0.0
     for i, g in enumerate(grips):
-        assert g["turned_deg"] == pytest.approx(share, abs=sc.expect.turned_angle_tol_deg), i
+        if not (stops and i == len(grips) - 1):
+            assert g["turned_deg"] == pytest.approx(share, abs=sc.expect.turned_angle_tol_deg), i
         if stroke_count(sc) > 1:
             assert g["turned_deg"] <= STROKE_MAX_DEG + sc.expect.turned_angle_tol_deg
-        expected = math.radians(g["turned_deg"]) * lead_mm_per_rad
+        end = start + g["turned_deg"]
+        expected = math.radians(min(end, seat) - min(start, seat)) * lead_mm_per_rad
+        start = end
         assert g["advance_mm"] == pytest.approx(expected, abs=sc.expect.advance_tol_mm), i
         assert 0.0 <= g["slip_deg"] <= sc.expect.slip_max_deg, i
 
