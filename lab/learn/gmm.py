@@ -20,6 +20,7 @@ segmented reduction. A run leaves the batch once it has converged.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -32,8 +33,9 @@ __all__ = ["N_INIT", "GaussianMixtureModel", "select_by_bic"]
 SCHEMA = "screwlab.gmm/1"
 #: Initialisations per K of the twist's BIC scan: the k-bins split and four k-means++ seeds.
 N_INIT = 5
-#: Lloyd steps that refine each k-means++ seed before EM starts from its labels.
-LLOYD_STEPS = 5
+#: Most Lloyd steps that refine each k-means++ seed before EM starts from its labels (they
+#: stop when no label changes; 20 is where the scan's BIC stopped improving, bench/learn.py).
+LLOYD_STEPS = 20
 _LOG_2PI = math.log(2.0 * math.pi)
 _EPS10 = 10 * np.finfo(float).eps  # scikit-learn's guard against empty components
 
@@ -49,8 +51,8 @@ def _rng(rng: np.random.Generator | int | None) -> np.random.Generator:
 
 
 # --------------------------------------------------------------------------- batched EM core
-# Components of several mixtures ("runs") lie along one axis C; ``starts`` (M,) are the first
-# component of each run and ``seg`` (C,) the run of each component.
+# Components of several mixtures ("runs") lie along one axis C, runs of equal K next to each
+# other (:func:`_groups`); ``seg`` (C,) is the run of each component.
 
 
 def _m_step(X: np.ndarray, R: np.ndarray, reg: float) -> tuple[np.ndarray, ...]:
@@ -67,19 +69,38 @@ def _m_step(X: np.ndarray, R: np.ndarray, reg: float) -> tuple[np.ndarray, ...]:
     return nk / X.shape[0], means, covs
 
 
+@functools.lru_cache(maxsize=16)
+def _triangle(d: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Upper-triangle indices of a d x d matrix and the weight of each entry in ``x^T P x``
+    (1 on the diagonal, 2 off it): a symmetric matrix's d (d + 1) / 2 distinct entries."""
+    iu, ju = np.triu_indices(d)
+    return iu, ju, np.where(iu == ju, 1.0, 2.0)
+
+
+def _outer_moments(X: np.ndarray) -> np.ndarray:
+    """(n, d (d + 1) / 2): the distinct products ``x_i x_j`` (i <= j) of every sample."""
+    iu, ju, _ = _triangle(X.shape[1])
+    return X[:, iu] * X[:, ju]
+
+
 def _m_step_moments(
     X: np.ndarray, XX: np.ndarray, R: np.ndarray, reg: float
 ) -> tuple[np.ndarray, ...]:
-    """:func:`_m_step` by moments, ``Sigma = E_r[x x^T] - mu mu^T``: two GEMMs for all C.
+    """:func:`_m_step` by moments, ``Sigma = E_r[x x^T] - mu mu^T``: two GEMMs for all C, on
+    the distinct entries of ``x x^T`` only (``XX`` from :func:`_outer_moments`).
 
     X must be centred and scaled (the scan standardises it), so the moment form loses only
     about ``eps |x|^2 / sigma^2`` relative to the centred one (1e-12 here): the EM path moves
     by that much, its fixed point does not.
     """
     n, d = X.shape
+    iu, ju, _ = _triangle(d)
     nk = R.sum(axis=1) + _EPS10
     means = (R @ X) / nk[:, None]
-    covs = (R @ XX).reshape(-1, d, d) / nk[:, None, None]
+    upper = (R @ XX) / nk[:, None]  # (C, T)
+    covs = np.empty((R.shape[0], d, d))
+    covs[:, iu, ju] = upper
+    covs[:, ju, iu] = upper
     covs -= means[:, :, None] * means[:, None, :]
     covs += reg * np.eye(d)
     return nk / n, means, covs
@@ -102,28 +123,66 @@ def _log_weighted_moments(
     X: np.ndarray, XX: np.ndarray, w: np.ndarray, means: np.ndarray, covs: np.ndarray
 ) -> np.ndarray:
     """:func:`_log_weighted` by ``x^T P x - 2 x^T P mu + mu^T P mu`` (``P = Sigma^-1``): one
-    GEMM for all C; for centred, scaled X (see :func:`_m_step_moments`)."""
+    GEMM for all C on the distinct entries of ``x x^T`` (``XX`` from :func:`_outer_moments`);
+    for centred, scaled X (see :func:`_m_step_moments`)."""
     d = X.shape[1]
+    iu, ju, twice = _triangle(d)
     L = np.linalg.cholesky(covs)
     Linv = np.linalg.inv(L)
     P = np.swapaxes(Linv, 1, 2) @ Linv  # (C, d, d)
     Pmu = (P @ means[:, :, None])[:, :, 0]  # (C, d)
-    maha = P.reshape(-1, d * d) @ XX.T  # (C, n)
+    maha = (P[:, iu, ju] * twice) @ XX.T  # (C, n)
     maha -= 2.0 * (Pmu @ X.T)
     maha += (Pmu * means).sum(axis=1)[:, None]
     logdet = 2.0 * np.log(np.diagonal(L, axis1=1, axis2=2)).sum(axis=1)
     return (np.log(w) - 0.5 * (d * _LOG_2PI + logdet))[:, None] - 0.5 * maha
 
 
-def _segment_lse(logp: np.ndarray, starts: np.ndarray, seg: np.ndarray) -> np.ndarray:
+def _groups(sizes: np.ndarray) -> list[tuple[int, int, int]]:
+    """``(first component, runs, K)`` for each stretch of consecutive runs of equal K.
+
+    A stretch is one (runs, K, n) view of the (C, n) array, so a per-run reduction over its
+    components is one contiguous ``max``/``sum`` over axis 1; numpy's ``reduceat`` over the
+    component axis does the same about ten times slower (``bench/learn.py``).
+    """
+    out: list[tuple[int, int, int]] = []
+    first = 0
+    for k in sizes.tolist():
+        if out and out[-1][2] == k:
+            c, r, _ = out[-1]
+            out[-1] = (c, r + 1, k)
+        else:
+            out.append((first, 1, k))
+        first += k
+    return out
+
+
+def _responsibilities(logp: np.ndarray, groups: list[tuple[int, int, int]]) -> np.ndarray:
+    """Normalise ``exp(logp)`` within each run, in place; the per-run mean log density (M,)."""
+    ll = []
+    for c, r, k in groups:
+        block = logp[c : c + r * k].reshape(r, k, -1)
+        mx = block.max(axis=1, keepdims=True)
+        block -= mx
+        np.exp(block, out=block)
+        total = block.sum(axis=1, keepdims=True)
+        block /= total
+        ll.append((mx[:, 0] + np.log(total[:, 0])).mean(axis=1))
+    return np.concatenate(ll)
+
+
+def _segment_lse(logp: np.ndarray, groups: list[tuple[int, int, int]]) -> np.ndarray:
     """log sum_k exp(logp) over the components of each run, (M, n)."""
-    mx = np.maximum.reduceat(logp, starts, axis=0)
-    return mx + np.log(np.add.reduceat(np.exp(logp - mx[seg]), starts, axis=0))
+    out = []
+    for c, r, k in groups:
+        block = logp[c : c + r * k].reshape(r, k, -1)
+        mx = block.max(axis=1)
+        out.append(mx + np.log(np.exp(block - mx[:, None]).sum(axis=1)))
+    return np.concatenate(out)
 
 
-def _layout(sizes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.intp)
-    return starts, np.repeat(np.arange(sizes.size), sizes)
+def _run_of_component(sizes: np.ndarray) -> np.ndarray:
+    return np.repeat(np.arange(sizes.size), sizes)
 
 
 @dataclass
@@ -152,15 +211,11 @@ def _em_batch(
     final_w, final_mu, final_cov = np.empty_like(w), np.empty_like(mu), np.empty_like(cov)
     where = np.concatenate([[0], np.cumsum(sizes)])  # a run's components in the final arrays
     comp_pos = np.arange(sizes.sum())  # position of each live component in the final arrays
-    starts, seg = _layout(sizes)
-    XX = (X[:, :, None] * X[:, None, :]).reshape(X.shape[0], -1)
+    groups, seg = _groups(sizes), _run_of_component(sizes)
+    XX = _outer_moments(X)
     for it in range(1, max_iter + 1):
-        logp = _log_weighted_moments(X, XX, w, mu, cov)
-        mx = np.maximum.reduceat(logp, starts, axis=0)
-        E = np.exp(logp - mx[seg])
-        total = np.add.reduceat(E, starts, axis=0)
-        ll = (mx + np.log(total)).mean(axis=1)  # the lower bound: mean log density
-        E /= total[seg]  # responsibilities
+        E = _log_weighted_moments(X, XX, w, mu, cov)
+        ll = _responsibilities(E, groups)  # the lower bound: mean log density
         w, mu, cov = _m_step_moments(X, XX, E, reg)
         n_iter[live] = it
         done = np.abs(ll - ll_old[live]) < tol
@@ -178,11 +233,10 @@ def _em_batch(
             live = live[~done]
             if live.size == 0:
                 break
-            starts, seg = _layout(sizes[live])
-    all_starts, all_seg = _layout(sizes)
-    ll_final = _segment_lse(
-        _log_weighted(X, final_w, final_mu, final_cov), all_starts, all_seg
-    ).mean(axis=1)
+            groups, seg = _groups(sizes[live]), _run_of_component(sizes[live])
+    ll_final = _segment_lse(_log_weighted(X, final_w, final_mu, final_cov), _groups(sizes)).mean(
+        axis=1
+    )
     return [
         _Run(
             final_w[where[r] : where[r + 1]],
@@ -209,23 +263,36 @@ def _init_kbins(X: np.ndarray, K: int) -> np.ndarray:
 
 
 def _init_kmeanspp(X: np.ndarray, K: int, rng: np.random.Generator) -> np.ndarray:
-    """Hard responsibilities (n, K): k-means++ seeds (standardised data), then Lloyd steps."""
+    """Hard responsibilities (n, K): greedy k-means++ seeds (standardised data), then Lloyd
+    steps until no label changes (at most ``LLOYD_STEPS``).
+
+    Greedy as scikit-learn's k-means++: each new centre is the best of ``2 + ln K`` draws
+    (the one leaving the smallest sum of squared distances), which starts EM nearer a good
+    optimum than one draw does.
+    """
     n = X.shape[0]
     sd = X.std(0)
     Xs = (X - X.mean(0)) / np.where(sd > 0, sd, 1.0)
+    sq = (Xs * Xs).sum(1)
+    trials = 2 + int(math.log(K))
     centers = np.empty((K, X.shape[1]))
     centers[0] = Xs[rng.integers(n)]
     d2 = ((Xs - centers[0]) ** 2).sum(1)
     for k in range(1, K):
         total = d2.sum()
         p = d2 / total if total > 0 else np.full(n, 1.0 / n)
-        centers[k] = Xs[rng.choice(n, p=p)]
-        d2 = np.minimum(d2, ((Xs - centers[k]) ** 2).sum(1))
-    sq = (Xs * Xs).sum(1)
-    for step in range(LLOYD_STEPS + 1):
-        lab = np.argmin(sq[None] - 2.0 * centers @ Xs.T + (centers * centers).sum(1)[:, None], 0)
-        if step == LLOYD_STEPS:
+        picks = rng.choice(n, size=trials, p=p)
+        cand = Xs[picks]  # (trials, d)
+        dist = np.maximum(sq[None] - 2.0 * cand @ Xs.T + (cand * cand).sum(1)[:, None], 0.0)
+        pot = np.minimum(d2[None], dist)  # (trials, n)
+        best = int(np.argmin(pot.sum(1)))
+        centers[k], d2 = cand[best], pot[best]
+    lab = np.full(n, -1)
+    for _ in range(LLOYD_STEPS + 1):
+        new = np.argmin(sq[None] - 2.0 * centers @ Xs.T + (centers * centers).sum(1)[:, None], 0)
+        if np.array_equal(new, lab):
             break
+        lab = new
         onehot = lab[None, :] == np.arange(K)[:, None]  # (K, n)
         counts = onehot.sum(axis=1)
         filled = counts > 0  # an emptied cluster keeps its centre
@@ -321,7 +388,7 @@ class GaussianMixtureModel:
         """Per-sample log density, (n, d) -> (n,)."""
         X = as_array(X, "GMM.score_samples X", ("n", self.means_.shape[1]))
         logp = _log_weighted(X, self.weights_, self.means_, self.covariances_)
-        return _segment_lse(logp, np.zeros(1, np.intp), np.zeros(logp.shape[0], np.intp))[0]
+        return _segment_lse(logp, [(0, 1, logp.shape[0])])[0]
 
     def log_likelihood(self, X: np.ndarray) -> float:
         """Mean per-sample log-likelihood (scikit-learn's ``score``)."""

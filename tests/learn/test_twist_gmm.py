@@ -1,8 +1,9 @@
 """The twist's GMM scan: several initialisations per K by default, never worse than one."""
 
 import numpy as np
+import pytest
 
-from lab.learn.gmm import N_INIT
+from lab.learn.gmm import N_INIT, select_by_bic
 from lab.learn.twist import learn_twist
 
 
@@ -33,8 +34,46 @@ def test_the_default_scan_uses_several_inits_and_beats_one_at_every_k():
     one = learn_twist(demos, rng=0, n_init=1)
     assert N_INIT > 1
     assert several.bic.keys() == one.bic.keys()
-    # K = 1 has a single partition; above it the k-bins run is one of the N_INIT runs
-    assert several.bic[1] == one.bic[1]
+    # K = 1 has a single partition; above it the k-bins run is one of the N_INIT runs (to the
+    # last bits: a batch of another size may round its matrix products differently)
+    assert several.bic[1] == pytest.approx(one.bic[1], rel=1e-12)
     for k in several.bic:
         assert several.bic[k] <= one.bic[k] + 1e-8
     assert several.bic[several.n_components] == min(several.bic.values())
+
+
+def _scan_data(demos: list[np.ndarray], monkeypatch) -> np.ndarray:
+    """The standardised data ``learn_twist`` hands to its BIC scan."""
+    import lab.learn.twist as twist_module
+
+    seen: list[np.ndarray] = []
+    scan = twist_module.select_by_bic
+
+    def spy(Z, **kw):
+        seen.append(np.array(Z))
+        return scan(Z, **kw)
+
+    monkeypatch.setattr(twist_module, "select_by_bic", spy)
+    learn_twist(demos, rng=0)
+    return seen[-1]
+
+
+@pytest.mark.parametrize("seed", [2, 3, 6])
+def test_the_scan_is_no_worse_than_scikit_learns_multi_start(seed, monkeypatch):
+    """The selected model's BIC against scikit-learn's best over K with as many inits (its
+    k-means initialisation, the same tolerance and regulariser), on the twist data. EM stops
+    when the mean log-likelihood moves by less than ``tol``, so two runs that reach the same
+    optimum may stop ``2 n tol`` of BIC apart: that is the only slack."""
+    from sklearn.mixture import GaussianMixture
+
+    Z = _scan_data(_demos(seed), monkeypatch)
+    model, curve = select_by_bic(Z, 8, rng=seed, n_init=N_INIT)
+    sk = min(
+        GaussianMixture(
+            k, covariance_type="full", n_init=N_INIT, tol=1e-4, reg_covar=1e-6, random_state=seed
+        )
+        .fit(Z)
+        .bic(Z)
+        for k in range(1, 9)
+    )
+    assert curve[model.n_components] <= sk + 2 * len(Z) * 1e-4
