@@ -10,32 +10,47 @@ of every scenario and seed, so each (scenario, seed) has several runs that can s
 Four modes over the same runs: ``sequential`` (one run after the other in this process, every
 run from scratch, what a loop of ``lab run`` does minus its process start-up), ``sequential
 _reuse`` (the same loop, one prepared skill per scenario and seed), ``ray`` and ``ray_reuse``
-(the campaign engine on a local Ray of N workers). Ray is started once before (its start-up
-is reported apart) and its workers are warmed up with the lab's imports, so neither Ray mode
-pays the other's first-call costs. Every mode must give the same reports (timings aside).
-BLAS/OpenMP are pinned to one thread. Wall times on a shared machine move with its load, so
-``load_average`` is reported too. Per stage: the mean of the reports' ``timings_s``, and for
-the reuse modes the time of preparing the shared skills (sequential only: Ray's runs inside
-its workers).
+(the campaign engine on a local Ray of N workers). The loop runs first, before Ray is started
+(Ray's daemons would be charged to it); Ray is then started once (its start-up is reported
+apart). This process and every Ray worker are warmed up by one unrecorded run first, so no
+mode pays first-call costs (imports, caches) another does not. Every mode must
+give the same reports (timings and ``demonstrations.reused`` aside). BLAS/OpenMP are pinned to
+one thread before numpy is imported (threadpoolctl alone misses libraries loaded later).
+
+Figures per mode: wall time and runs/s (what the issue asks, but on a shared machine it moves
+with the load: ``load_average`` is reported), and CPU time, which does not: ``cpu_s`` is the
+CPU of the whole process tree (this process; for Ray also its raylet, GCS and workers, read
+from /proc), ``cpu_s_per_run`` its share per run, and ``runs_per_cpu_s`` (= runs/s on N idle
+cores divided by N, when the N workers are kept busy). ``overhead_cpu_s`` is the CPU beyond the
+runs' own (for Ray: its daemons, the workers' own threads, scheduling, serialisation; by
+process in ``cpu_s_by_process``). Per stage: the mean CPU seconds of the
+runs' stages (``timings_s.cpu_s``), and for the reuse modes the CPU of preparing the shared
+skills (``prepare_cpu_s``, sequential: measured here; Ray: inside ``overhead_cpu_s``).
+``projected_2core_runs_per_s``: runs / max(CPU / N, busiest worker's CPU) — what the mode
+gives on N cores of its own.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import os
-import sys
-import tempfile
-import time
-from pathlib import Path
-from typing import Any
+
+THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+for _k, _v in THREAD_ENV.items():
+    os.environ.setdefault(_k, _v)
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import Any  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from lab.campaign.command import build_scenarios  # noqa: E402
 from lab.campaign.engine import (  # noqa: E402
-    THREAD_ENV,
     execute_run,
     init_ray,
     pin_threads,
@@ -48,6 +63,7 @@ from lab.campaign.spec import load_campaign  # noqa: E402
 from lab.campaign.store import RunStore  # noqa: E402
 
 STAGES = ("demonstrate", "learn", "check", "execute", "record", "total")
+TICK = os.sysconf("SC_CLK_TCK")
 
 
 def _campaign(seeds: int, tmp: Path) -> Path:
@@ -74,14 +90,79 @@ def _campaign(seeds: int, tmp: Path) -> Path:
     return p
 
 
-def _stage_means(reports: list[dict[str, Any]]) -> dict[str, float]:
-    return {k: sum(r["timings_s"].get(k, 0.0) for r in reports) / len(reports) for k in STAGES}
+def _tree_cpu() -> dict[tuple[int, str], float]:
+    """CPU seconds (user + system, and of reaped children) of this process and every
+    descendant, by (pid, command name), from /proc (Linux)."""
+    parent: dict[int, int] = {}
+    cpu: dict[tuple[int, str], float] = {}
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            text = (d / "stat").read_text()
+        except OSError:
+            continue
+        f = text[text.rindex(")") + 2 :].split()
+        pid = int(d.name)
+        parent[pid] = int(f[1])
+        cpu[(pid, text[text.index("(") + 1 : text.rindex(")")])] = (
+            sum(int(x) for x in f[11:15]) / TICK
+        )
+    me = os.getpid()
+
+    def mine(pid: int) -> bool:
+        while pid > 1:
+            if pid == me:
+                return True
+            pid = parent.get(pid, 0)
+        return False
+
+    return {key: c for key, c in cpu.items() if mine(key[0])}
+
+
+def _cpu_delta(
+    before: dict[tuple[int, str], float], after: dict[tuple[int, str], float]
+) -> dict[tuple[int, str], float]:
+    return {key: c - before.get(key, 0.0) for key, c in after.items()}
+
+
+def _by_name(delta: dict[tuple[int, str], float], skip: int) -> dict[str, float]:
+    """CPU seconds per command name, this process (pid ``skip``) left out."""
+    out: dict[str, float] = {}
+    for (pid, name), c in delta.items():
+        if pid != skip:
+            out[name] = round(out.get(name, 0.0) + c, 3)
+    return out
+
+
+def _stage_means(reports: list[dict[str, Any]], key: str) -> dict[str, float]:
+    def get(r: dict[str, Any], k: str) -> float:
+        t = r["timings_s"]
+        return (t.get("cpu_s") or {}).get(k, 0.0) if key == "cpu" else t.get(k, 0.0)
+
+    return {k: round(sum(get(r, k) for r in reports) / len(reports), 4) for k in STAGES}
+
+
+def _figures(
+    n: int, wall: float, delta: dict[tuple[int, str], float], cores: int
+) -> dict[str, Any]:
+    cpu = sum(delta.values())
+    busiest = max(delta.values()) if delta else 0.0
+    return {
+        "wall_s": round(wall, 3),
+        "runs_per_s": n / wall,
+        "cpu_s": round(cpu, 3),
+        "cpu_s_per_run": round(cpu / n, 4),
+        "runs_per_cpu_s": n / cpu,
+        "busiest_process_cpu_s": round(busiest, 3),
+        "projected_runs_per_s_on_own_cores": n / max(cpu / cores, busiest),
+    }
 
 
 def _sequential(runs, scenarios, record: str, reuse: bool) -> dict[str, Any]:
-    t0 = time.perf_counter()
+    before, t0 = _tree_cpu(), time.perf_counter()
     prepared: dict[str, Any] = {}
-    prep_s = 0.0
+    prep_cpu = 0.0
     counts: dict[str, int] = {}
     for sc in scenarios:
         counts[skill_key(sc)] = counts.get(skill_key(sc), 0) + 1
@@ -91,65 +172,99 @@ def _sequential(runs, scenarios, record: str, reuse: bool) -> dict[str, Any]:
         p = None
         if reuse and counts[k] >= 2:
             if k not in prepared:
-                t = time.perf_counter()
+                t = time.thread_time()
                 prepared[k] = prepare(sc)
-                prep_s += time.perf_counter() - t
+                prep_cpu += time.thread_time() - t
             p = prepared[k]
         report, _ = execute_run(run, sc, p, record)
         reports.append({"run_id": run.run_id, **report})
     wall = time.perf_counter() - t0
+    delta = _cpu_delta(before, _tree_cpu())
+    runs_cpu = sum(r["timings_s"]["cpu_s"]["total"] for r in reports)
     return {
-        "wall_s": wall,
-        "runs_per_s": len(runs) / wall,
+        **_figures(len(runs), wall, delta, 1),
         "skills_prepared": len(prepared),
-        "prepare_s": prep_s,
-        "stage_mean_s": _stage_means(reports),
+        "prepare_cpu_s": round(prep_cpu, 3),
+        "runs_cpu_s": round(runs_cpu, 3),
+        "overhead_cpu_s": round(sum(delta.values()) - runs_cpu - prep_cpu, 3),
+        "stage_mean_cpu_s": _stage_means(reports, "cpu"),
+        "stage_mean_wall_s": _stage_means(reports, "wall"),
         "_reports": reports,
     }
 
 
-def _ray(runs, scenarios, record: str, reuse: bool, workers: int) -> dict[str, Any]:
+def _ray(
+    runs, scenarios, record: str, reuse: bool, workers: int, prepare_cpu_s: float
+) -> dict[str, Any]:
+    """The campaign engine; ``prepare_cpu_s``: what preparing the shared skills costs (the
+    loop's measurement: the same work, done inside Ray's workers where it is not timed)."""
+    before = _tree_cpu()
     with tempfile.TemporaryDirectory(prefix="screwlab-bench-") as tmp:
         store = RunStore(Path(tmp))
         cr = run_campaign(runs, scenarios, store, record=record, workers=workers, reuse=reuse)
         reports = [json.loads(store.json_path(r.run_id).read_text()) for r in runs]
+    delta = _cpu_delta(before, _tree_cpu())
+    runs_cpu = sum(r["timings_s"]["cpu_s"]["total"] for r in reports)
     return {
-        "wall_s": cr.wall_s,
-        "runs_per_s": len(runs) / cr.wall_s,
+        **_figures(len(runs), cr.wall_s, delta, workers),
         "workers": cr.workers,
         "skills_prepared": cr.skills_prepared,
-        "stage_mean_s": _stage_means(reports),
+        "runs_cpu_s": round(runs_cpu, 3),
+        "prepare_cpu_s": round(prepare_cpu_s, 3),
+        "overhead_cpu_s": round(sum(delta.values()) - runs_cpu - prepare_cpu_s, 3),
+        "cpu_s_by_process": _by_name(delta, os.getpid()),
+        "stage_mean_cpu_s": _stage_means(reports, "cpu"),
+        "stage_mean_wall_s": _stage_means(reports, "wall"),
         "_reports": reports,
     }
 
 
+def _warm_run() -> None:
+    """One unrecorded, unwritten run: imports, caches and first calls paid up front."""
+    pin_threads()
+    from lab.pipeline import run_scenario
+    from lab.scenario import load_scenario
+
+    run_scenario(load_scenario(REPO / "scenarios" / "faucet_to_stop.yaml"), out_dir=None)
+
+
 def _warm(n: int) -> float:
-    """Import the lab in every worker (Ray starts them lazily) so no mode pays that."""
+    """The warm-up run in every Ray worker (Ray starts them lazily), so no mode pays it."""
     import ray
 
     @ray.remote(num_cpus=1)
     def warm() -> int:
-        pin_threads()
-        import lab.pipeline
-        import lab.record  # noqa: F401
-
-        time.sleep(0.5)  # hold the CPU so the n tasks land on n workers
+        _warm_run()
         return os.getpid()
 
     t = time.perf_counter()
-    ray.get([warm.remote() for _ in range(n)])
+    pids = ray.get([warm.remote() for _ in range(n)])
+    if len(set(pids)) < n:  # pragma: no cover - Ray put two on one worker
+        print(f"warning: warm-up reached {len(set(pids))} of {n} workers", file=sys.stderr)
     return time.perf_counter() - t
 
 
-def _same(modes: dict[str, dict[str, Any]]) -> bool:
-    def strip(r: dict[str, Any]) -> dict[str, Any]:
-        out = {k: v for k, v in r.items() if k not in ("timings_s",)}
-        out["stages"] = {k: v for k, v in r["stages"].items() if k != "record"}
-        out["provenance"] = {k: v for k, v in r["provenance"].items() if k != "versions"}
-        return out
+def _strip(r: dict[str, Any]) -> dict[str, Any]:
+    out = {k: v for k, v in r.items() if k not in ("timings_s", "recording")}
+    out["stages"] = {k: v for k, v in r["stages"].items() if k != "record"}
+    out["provenance"] = {k: v for k, v in r["provenance"].items() if k != "versions"}
+    out["demonstrations"] = {k: v for k, v in r["demonstrations"].items() if k != "reused"}
+    return out
 
-    ref = [strip(r) for r in next(iter(modes.values()))["_reports"]]
-    return all([strip(r) for r in m["_reports"]] == ref for m in modes.values())
+
+def _differences(modes: dict[str, dict[str, Any]]) -> list[str]:
+    """Runs whose report differs from the first mode's (timings and ``reused`` aside)."""
+    sys.path.insert(0, str(REPO / "bench"))
+    from same_reports import differences
+
+    first, *rest = modes
+    out = []
+    for name in rest:
+        for a, b in zip(modes[first]["_reports"], modes[name]["_reports"], strict=True):
+            diff = differences(_strip(a), _strip(b))
+            if diff:
+                out.append(f"{name}: {a['run_id']}: {diff[0]} (+{len(diff) - 1} more)")
+    return out
 
 
 def main() -> int:
@@ -158,33 +273,42 @@ def main() -> int:
     ap.add_argument("--seeds", type=int, default=2)
     ap.add_argument("--record", choices=("failures", "none"), default="failures")
     args = ap.parse_args()
-    for k, v in THREAD_ENV.items():
-        os.environ.setdefault(k, v)
     pin_threads()
     import ray
-
-    import lab.pipeline
-    import lab.record  # noqa: F401
 
     with tempfile.TemporaryDirectory() as tmp:
         campaign = load_campaign(_campaign(args.seeds, Path(tmp)))
         runs = plan_runs(campaign)
         scenarios = build_scenarios(campaign, runs)
+    _warm_run()
+    load0 = os.getloadavg()
+    modes: dict[str, dict[str, Any]] = {}
+    # the loop first, with no Ray running (its daemons would be charged to the loop)
+    modes["sequential"] = _sequential(runs, scenarios, args.record, reuse=False)
+    modes["sequential_reuse"] = _sequential(runs, scenarios, args.record, reuse=True)
     t = time.perf_counter()
     init_ray(None, args.workers)
     ray_start = time.perf_counter() - t
-    warm_s = _warm(args.workers)
-    load0 = os.getloadavg()
-    modes: dict[str, dict[str, Any]] = {}
     try:
-        modes["sequential"] = _sequential(runs, scenarios, args.record, reuse=False)
-        modes["sequential_reuse"] = _sequential(runs, scenarios, args.record, reuse=True)
-        modes["ray"] = _ray(runs, scenarios, args.record, False, args.workers)
-        modes["ray_reuse"] = _ray(runs, scenarios, args.record, True, args.workers)
+        warm_s = _warm(args.workers)
+        modes["ray"] = _ray(runs, scenarios, args.record, False, args.workers, 0.0)
+        prep = modes["sequential_reuse"]["prepare_cpu_s"]
+        modes["ray_reuse"] = _ray(runs, scenarios, args.record, True, args.workers, prep)
     finally:
         ray.shutdown()
-    same = _same(modes)
+    diffs = _differences(modes)
     rps = {k: m["runs_per_s"] for k, m in modes.items()}
+    rpc = {k: m["runs_per_cpu_s"] for k, m in modes.items()}
+    proj = {k: m["projected_runs_per_s_on_own_cores"] for k, m in modes.items()}
+
+    def ratios(v: dict[str, float]) -> dict[str, float]:
+        return {
+            "ray_vs_sequential": round(v["ray"] / v["sequential"], 3),
+            "ray_reuse_vs_sequential": round(v["ray_reuse"] / v["sequential"], 3),
+            "ray_reuse_vs_ray": round(v["ray_reuse"] / v["ray"], 3),
+            "sequential_reuse_vs_sequential": round(v["sequential_reuse"] / v["sequential"], 3),
+        }
+
     out = {
         "runs": len(runs),
         "scenarios": [sc.name for _, sc in campaign.scenarios],
@@ -198,21 +322,15 @@ def main() -> int:
         "modes": {
             k: {kk: vv for kk, vv in m.items() if not kk.startswith("_")} for k, m in modes.items()
         },
-        "speedup": {
-            "ray_vs_sequential": rps["ray"] / rps["sequential"],
-            "ray_reuse_vs_sequential": rps["ray_reuse"] / rps["sequential"],
-            "ray_reuse_vs_ray": rps["ray_reuse"] / rps["ray"],
-            "sequential_reuse_vs_sequential": rps["sequential_reuse"] / rps["sequential"],
-        },
-        "runs_per_s_per_worker": {
-            "ray": rps["ray"] / args.workers,
-            "ray_reuse": rps["ray_reuse"] / args.workers,
-        },
-        "same_reports": same,
+        "speedup_wall": ratios(rps),
+        "speedup_cpu_per_run": ratios(rpc),
+        "speedup_projected_on_own_cores": ratios(proj),
+        "same_reports": not diffs,
+        "differences": diffs,
         "passed": sum(1 for r in modes["ray"]["_reports"] if r["passed"]),
     }
     print(json.dumps(out, indent=2))
-    return 0 if same else 1
+    return 0 if not diffs else 1
 
 
 if __name__ == "__main__":

@@ -17,7 +17,12 @@ Why it is written this way:
 - Without ``address`` Ray starts locally (``num_cpus`` = workers or the machine's) and stops at
   the end; with one, the cluster's nodes need screwlab installed (the same version).
 - Runs are submitted in a window of twice the cluster's CPUs, so the wall budget can stop
-  submitting and an interrupt has little to cancel.
+  submitting and an interrupt has little to cancel. The window counts work a worker can start:
+  a run still waiting for its shared skill holds no CPU, so it does not count, while the
+  ``prepare`` task it waits for does. Otherwise a window full of runs of one skill leaves
+  every worker but the preparing one idle until the skill is ready (measured with
+  ``bench/campaign.py``: one core of two idle during every skill's preparation). Waiting runs
+  are capped too (``WAITING_PER_CPU``), so an interrupt still has little to cancel.
 """
 
 from __future__ import annotations
@@ -30,6 +35,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from lab.campaign.cpu import StageCPU
 from lab.campaign.plan import RunSpec
 from lab.campaign.skills import skill_key
 from lab.campaign.store import RunStore
@@ -37,6 +43,8 @@ from lab.scenario import Scenario
 
 THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 RECORD_NOT_KEPT = "campaign: passed run, recorded for failures only (record: failures)"
+#: Runs in flight per CPU that may wait for a skill still being prepared.
+WAITING_PER_CPU = 4
 
 
 class RunInfeasible(Exception):
@@ -98,7 +106,9 @@ def prepare(scenario: Scenario) -> Any:
         raise RunInfeasible(exc.reason) from None
 
 
-def _run(run: RunSpec, scenario: Scenario, prepared: Any, record: bool) -> tuple[Any, bytes | None]:
+def _run(
+    run: RunSpec, scenario: Scenario, prepared: Any, record: bool, cpu: StageCPU
+) -> tuple[Any, bytes | None]:
     from lab.pipeline import run_scenario
 
     with tempfile.TemporaryDirectory(prefix="screwlab-run-") as tmp:
@@ -108,6 +118,7 @@ def _run(run: RunSpec, scenario: Scenario, prepared: Any, record: bool) -> tuple
             out_dir=tmp if record else None,
             record=record,
             prepared=prepared,
+            on_stage=cpu,
         )
         rrd = outcome.rrd_path.read_bytes() if outcome.rrd_path is not None else None
     return outcome, rrd
@@ -122,19 +133,22 @@ def execute_run(
     ``failures``: the run goes without a recording; a failed one is run again with it (the
     same run: same scenario, seed and skill, so the same report), so passing runs pay nothing
     for recordings. A demonstration that cannot be made is a failed run like any other (the
-    report names the stage and the reason).
+    report names the stage and the reason). ``timings_s.cpu_s`` adds the CPU seconds per
+    stage (both passes of a failed run: what the run cost the campaign).
     """
     pin_threads()
     if prepared is not None:
         prepared = copy.deepcopy(prepared)  # the object store's arrays are read-only views
-    outcome, rrd = _run(run, scenario, prepared, record == "all")
+    cpu = StageCPU()
+    outcome, rrd = _run(run, scenario, prepared, record == "all", cpu)
     if record == "failures" and not outcome.passed:
-        outcome, rrd = _run(run, scenario, prepared, True)
+        outcome, rrd = _run(run, scenario, prepared, True, cpu)
     report = outcome.report
     if rrd is not None:
         report["recording"] = f"{run.run_id}.rrd"
     elif record == "failures":
         report["stages"]["record"] = {"ran": False, "reason": RECORD_NOT_KEPT}
+    report["timings_s"]["cpu_s"] = cpu.result()
     return report, rrd
 
 
@@ -205,7 +219,7 @@ def _group_sizes(todo: list[int], keys: list[str]) -> dict[str, int]:
 @dataclass
 class _Dispatch:
     """The driver's bookkeeping while runs are in flight: which skill each run takes, the
-    prepared skills still to hand out, and the submitted tasks."""
+    prepared skills still to hand out, the submitted tasks, and which skills are ready."""
 
     runs: list[RunSpec]
     scenarios: list[Scenario]
@@ -218,6 +232,15 @@ class _Dispatch:
     run_task: Any
     skill_refs: dict[str, Any] = field(default_factory=dict)
     pending: dict[Any, int] = field(default_factory=dict)
+    preparing: dict[Any, str] = field(default_factory=dict)  # prepare task -> skill key
+    waiting: dict[str, set[Any]] = field(default_factory=dict)  # key -> runs not yet startable
+
+    def busy(self) -> int:
+        """Tasks a worker can run now: preparations, and runs whose skill is ready."""
+        return len(self.preparing) + len(self.pending) - self.n_waiting()
+
+    def n_waiting(self) -> int:
+        return sum(len(v) for v in self.waiting.values())
 
     def submit(self, i: int) -> None:
         """Submit run ``i``, preparing its skill first when several runs share it."""
@@ -226,6 +249,8 @@ class _Dispatch:
         if k in self.shared:
             if k not in self.skill_refs:
                 self.skill_refs[k] = self.prep_task.remote(self.scenarios[i])
+                self.preparing[self.skill_refs[k]] = k
+                self.waiting[k] = set()
                 self.out.skills_prepared += 1
             ref = self.skill_refs[k]
             self.left[k] -= 1
@@ -233,6 +258,12 @@ class _Dispatch:
                 self.skill_refs.pop(k)  # the tasks hold the reference from here on
         task = self.run_task.remote(self.runs[i], self.scenarios[i], ref, self.record)
         self.pending[task] = i
+        if k in self.waiting:
+            self.waiting[k].add(task)
+
+    def prepared(self, ref: Any) -> None:
+        """A skill is ready (or failed: its runs then fail fast); its runs can start."""
+        self.waiting.pop(self.preparing.pop(ref), None)
 
     def collect(self, ref: Any, store: RunStore) -> int:
         """Take a finished task's outcome into the results (writing its files); its index."""
@@ -240,6 +271,8 @@ class _Dispatch:
 
         i = self.pending.pop(ref)
         run, key = self.runs[i], self.keys[i]
+        for tasks in self.waiting.values():
+            tasks.discard(ref)
         skill = "shared" if key in self.shared else "own"
         try:
             report, rrd = ray.get(ref)
@@ -254,15 +287,21 @@ class _Dispatch:
         return i
 
 
+def _fill(d: _Dispatch, queue: list[int], window: int, cpus: int) -> None:
+    """Submit from the queue, in plan order, while a worker would find work to start."""
+    while queue and d.busy() < window and d.n_waiting() < WAITING_PER_CPU * cpus:
+        d.submit(queue.pop(0))
+
+
 def _drive(
     d: _Dispatch,
     queue: list[int],
     store: RunStore,
-    window: int,
+    cpus: int,
     over_budget: Callable[[], bool],
     on_result: Callable[[RunResult, int, int], None] | None,
 ) -> None:
-    """Keep up to ``window`` runs in flight until all are done (or the budget stops
+    """Keep up to ``2 cpus`` startable tasks in flight until all are done (or the budget stops
     submitting); an interrupt cancels what is in flight."""
     import ray
 
@@ -272,18 +311,20 @@ def _drive(
             if queue and over_budget():
                 d.out.budget_stopped = True
                 queue.clear()
-            while queue and len(d.pending) < window:
-                d.submit(queue.pop(0))
+            _fill(d, queue, 2 * cpus, cpus)
             if not d.pending:
                 break
-            ready, _ = ray.wait(list(d.pending), num_returns=1, timeout=1.0)
+            ready, _ = ray.wait([*d.preparing, *d.pending], num_returns=1, timeout=1.0)
             for r in ready:
+                if r in d.preparing:
+                    d.prepared(r)
+                    continue
                 i = d.collect(r, store)
                 if on_result:
                     on_result(d.out.results[i], i, n)  # type: ignore[arg-type]
     except KeyboardInterrupt:
         d.out.interrupted = True
-        for r in d.pending:
+        for r in [*d.pending, *d.preparing]:
             ray.cancel(r, force=True)
 
 
@@ -332,7 +373,7 @@ def run_campaign(
         def over_budget() -> bool:
             return max_wall_s is not None and time.perf_counter() - t0 >= max_wall_s
 
-        _drive(dispatch, list(todo), store, 2 * cpus, over_budget, on_result)
+        _drive(dispatch, list(todo), store, cpus, over_budget, on_result)
     finally:
         out.wall_s = time.perf_counter() - t0
         if started:
