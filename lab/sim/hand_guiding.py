@@ -55,9 +55,9 @@ class ShadowArm:
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         """(6, 7) TCP Jacobian in the base frame (linear m/rad; angular rad/rad)."""
         q_all = self._q_all
-        for c, qi in zip(self._cols, q, strict=True):
-            q_all[c] = float(qi)
-        lin, ang = pb.calculateJacobian(
+        for c, qi in zip(self._cols, np.asarray(q, dtype=float).tolist(), strict=True):
+            q_all[c] = qi
+        lin_ang = pb.calculateJacobian(
             self._robot.body,
             self._robot.tcp,
             [0.0, 0.0, 0.0],
@@ -66,12 +66,16 @@ class ShadowArm:
             self._zeros,
             physicsClientId=self._client,
         )
-        return np.vstack([np.asarray(lin)[:, self._cols], np.asarray(ang)[:, self._cols]])
+        # one array of both (2, 3, n): the demonstrator asks for it once per Newton step
+        return np.array(lin_ang).reshape(6, -1)[:, self._cols]
 
     def fk(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """TCP position (m) and orientation (xyzw) at arm joints ``q`` (one reset call)."""
         pb.resetJointStatesMultiDof(
-            self._robot.body, self._arm, [[float(x)] for x in q], physicsClientId=self._client
+            self._robot.body,
+            self._arm,
+            [[x] for x in np.asarray(q, dtype=float).tolist()],
+            physicsClientId=self._client,
         )
         return self._robot.tcp_pose()
 
