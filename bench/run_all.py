@@ -15,7 +15,10 @@ times on a shared machine move with its load, so ``load_average`` is reported to
    two reports must agree (timings aside), which checks determinism on the way.
 
 ``stage_split_s`` sums it up: per stage (demonstrate, learn, ..., record), the mean, min and
-max seconds over the scenarios of the recorded runs and the share of the mean total.
+max seconds over the scenarios of the recorded runs and the share of the mean total;
+``stage_split_cpu_s`` is the same in CPU seconds (``lab.campaign.cpu.StageCPU``: thread time
+per stage), which on a shared machine is the figure to compare. ``--no-overhead`` skips the
+second measurement (half the benchmark's cost).
 
 Targets: all scenarios under 60 s with recording on this 2-core machine; recording
 overhead under 25 %.
@@ -35,6 +38,9 @@ from pathlib import Path
 from typing import Any
 
 REPO = Path(__file__).resolve().parents[1]
+#: Set before the workers start, so every BLAS/OpenMP they load is pinned (threadpoolctl in
+#: ``_init`` only reaches the libraries loaded before it is called).
+THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 TARGET_TOTAL_S = 60.0
 TARGET_OVERHEAD = 0.25
 
@@ -69,14 +75,16 @@ def _init_warm() -> None:
 
 
 def _run(file: str, out: str, record: bool) -> dict[str, Any]:
+    from lab.campaign.cpu import StageCPU
     from lab.pipeline import run_scenario
     from lab.scenario import load_scenario
 
     sc = load_scenario(file)
+    cpu = StageCPU()
     t0 = time.perf_counter()
-    outcome = run_scenario(sc, scenario_file=file, out_dir=out, record=record)
+    outcome = run_scenario(sc, scenario_file=file, out_dir=out, record=record, on_stage=cpu)
     wall = time.perf_counter() - t0
-    return {"wall_s": wall, "report": outcome.report}
+    return {"wall_s": wall, "cpu_s": cpu.result(), "report": outcome.report}
 
 
 def _pair(file: str, out: str) -> dict[str, Any]:
@@ -113,18 +121,24 @@ def _rtf(report: dict[str, Any]) -> float | None:
     return ex["sim_time_s"] / stepping
 
 
-def _scenario_figures(run: dict[str, Any], pair: dict[str, Any]) -> dict[str, Any]:
+def _scenario_figures(run: dict[str, Any], pair: dict[str, Any] | None) -> dict[str, Any]:
     """One scenario's measurements: its stages, its physics and its recording overhead."""
     r = run["report"]
     ex = r.get("execution") or {}
-    return {
+    out = {
         "passed": r["passed"],
         "wall_s": run["wall_s"],
         "stages_s": {k: v for k, v in r["timings_s"].items() if k != "execute_phases"},
+        "stages_cpu_s": run["cpu_s"],
         "execute_phases_s": r["timings_s"].get("execute_phases"),
         "sim_time_s": ex.get("sim_time_s"),
         "physics_steps": sum((ex.get("steps") or {}).values()) or None,
         "real_time_factor": _rtf(r),
+    }
+    if pair is None:
+        return out
+    return {
+        **out,
         "recording": {
             **pair,
             "overhead": (pair["with_s"] - pair["without_s"]) / pair["without_s"],
@@ -158,7 +172,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     p.add_argument("--scenarios", nargs="*", type=Path, default=None)
     p.add_argument("--out", type=Path, default=None, help="also write the JSON here")
+    p.add_argument("--no-overhead", action="store_true", help="skip the with/without pairs")
     args = p.parse_args(argv)
+    for k, v in THREAD_ENV.items():
+        os.environ.setdefault(k, v)
     files = [str(f) for f in (args.scenarios or sorted((REPO / "scenarios").glob("*.yaml")))]
     ctx = mp.get_context("spawn")
     result: dict[str, Any] = {
@@ -172,22 +189,38 @@ def main(argv: list[str] | None = None) -> int:
             t0 = time.perf_counter()
             runs = list(pool.map(_run, files, [f"{tmp}/rec"] * len(files), [True] * len(files)))
             total = time.perf_counter() - t0
-        with ProcessPoolExecutor(args.jobs, mp_context=ctx, initializer=_init_warm) as pool:
-            pairs = list(pool.map(_pair, files, [f"{tmp}/pair/{i}" for i in range(len(files))]))
+        pairs: list[dict[str, Any] | None] = [None] * len(files)
+        if not args.no_overhead:
+            with ProcessPoolExecutor(args.jobs, mp_context=ctx, initializer=_init_warm) as pool:
+                dirs = [f"{tmp}/pair/{i}" for i in range(len(files))]
+                pairs = list(pool.map(_pair, files, dirs))
     for run, pair in zip(runs, pairs, strict=True):
         result["scenarios"][run["report"]["scenario"]] = _scenario_figures(run, pair)
     sc = result["scenarios"].values()
-    with_s = sum(s["recording"]["with_s"] for s in sc)
-    without_s = sum(s["recording"]["without_s"] for s in sc)
-    overhead = (with_s - without_s) / without_s
     result["with_recording"] = {
         "wall_s": total,
         "target_s": TARGET_TOTAL_S,
         "meets_target": total < TARGET_TOTAL_S,
     }
     result["stage_split_s"] = stage_split([s["stages_s"] for s in sc])
+    result["stage_split_cpu_s"] = stage_split([s["stages_cpu_s"] for s in sc])
+    if not args.no_overhead:
+        result["recording_overhead"] = _overhead(sc)
+    result["load_average_after"] = os.getloadavg()
+    text = json.dumps(result, indent=2)
+    print(text)
+    if args.out is not None:
+        args.out.write_text(text + "\n")
+    return 0
+
+
+def _overhead(sc: Any) -> dict[str, Any]:
+    """The recording's overhead over all scenarios (the with/without pairs)."""
+    with_s = sum(s["recording"]["with_s"] for s in sc)
+    without_s = sum(s["recording"]["without_s"] for s in sc)
+    overhead = (with_s - without_s) / without_s
     record_s = sum(s["recording"]["record_stage_s"] for s in sc)
-    result["recording_overhead"] = {
+    return {
         "with_s": with_s,
         "without_s": without_s,
         "overhead": overhead,
@@ -197,12 +230,6 @@ def main(argv: list[str] | None = None) -> int:
         "meets_target": overhead < TARGET_OVERHEAD,
         "all_reports_identical_without_timings": all(s["recording"]["same_report"] for s in sc),
     }
-    result["load_average_after"] = os.getloadavg()
-    text = json.dumps(result, indent=2)
-    print(text)
-    if args.out is not None:
-        args.out.write_text(text + "\n")
-    return 0
 
 
 if __name__ == "__main__":
