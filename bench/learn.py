@@ -4,7 +4,8 @@ work, in the same run, threads pinned to 1 for all (threadpoolctl). Prints one J
 Workload (paper sized): 10 twist demonstrations of 75-93 samples x 6 channels at 10 Hz with
 tremor and spikes; a 3-D approach demonstration, 50 basis functions, 1000-step rollouts
 (dt = 1 ms, tau = 1 s), six candidates (one ellipsoid obstacle). Times are the best of
-``REPEAT`` runs, in ms. The GMM/BIC scan is timed with 1 and ``N_INIT`` initialisations per K
+``REPEAT`` runs, in ms of CPU time (``time.process_time``: on a shared machine the wall
+clock measures the load). The GMM/BIC scan is timed with 1 and ``N_INIT`` initialisations per K
 against scikit-learn's with as many (``n_init``), and the ratio is taken in the same run.
 
 ``--scenarios``: instead, the BIC gap to scikit-learn's multi-start on every shipped
@@ -14,18 +15,23 @@ initialisations (negative: our BIC is lower, i.e. better).
 
 from __future__ import annotations
 
-import importlib
-import json
-import sys
-import time
-from pathlib import Path
+import os
 
-import numpy as np
-from threadpoolctl import threadpool_limits
+for _k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_k, "1")  # before numpy: threadpoolctl misses libraries loaded later
+
+import importlib  # noqa: E402
+import json  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+from threadpoolctl import threadpool_limits  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from lab.learn import (
+from lab.learn import (  # noqa: E402
     DMP,
     Superquadric,
     align_to_reference,
@@ -38,10 +44,10 @@ from lab.learn import (
     select_by_bic,
     unwrap_angles,
 )
-from lab.learn.dtw import dtw_batch, dtw_batch_numpy, standardise
-from lab.learn.gmm import N_INIT
-from lab.learn.potentials import FIELD_METHODS
-from lab.scenario import Potentials
+from lab.learn.dtw import dtw_batch, dtw_batch_numpy, standardise  # noqa: E402
+from lab.learn.gmm import N_INIT  # noqa: E402
+from lab.learn.potentials import FIELD_METHODS  # noqa: E402
+from lab.scenario import Potentials  # noqa: E402
 
 REPEAT = 5
 GMM_TOL = 1e-4  # select_by_bic's default; scikit-learn's own default is 1e-3
@@ -52,9 +58,9 @@ def best_ms(fn, repeat: int = REPEAT, warm: bool = True) -> float:
         fn()
     ts = []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         fn()
-        ts.append(time.perf_counter() - t0)
+        ts.append(time.process_time() - t0)
     return round(1e3 * min(ts), 3)
 
 
@@ -133,7 +139,7 @@ def scenario_gaps() -> dict[str, object]:
     out: dict[str, object] = {"schema": "screwlab.bench.learn_gaps/1", "unit": "BIC, ms"}
     with threadpool_limits(1):
         for name, Z in scenario_twist_data().items():
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             sk = {
                 k: GaussianMixture(
                     k,
@@ -147,12 +153,12 @@ def scenario_gaps() -> dict[str, object]:
                 .bic(Z)
                 for k in range(1, 9)
             }
-            t_sk = time.perf_counter() - t0
+            t_sk = time.process_time() - t0
             row: dict[str, object] = {"n": len(Z), "sklearn_K": min(sk, key=sk.get)}
             for n_init in (1, N_INIT):
-                t0 = time.perf_counter()
+                t0 = time.process_time()
                 model, curve = select_by_bic(Z, 8, rng=0, n_init=n_init)
-                t_ours = time.perf_counter() - t0
+                t_ours = time.process_time() - t0
                 row[f"{n_init}init"] = {
                     "K": model.n_components,
                     "bic_minus_sklearn": {k: round(curve[k] - sk[k], 2) for k in curve},
