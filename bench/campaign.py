@@ -172,9 +172,9 @@ def _sequential(runs, scenarios, record: str, reuse: bool) -> dict[str, Any]:
         p = None
         if reuse and counts[k] >= 2:
             if k not in prepared:
-                t = time.thread_time()
+                t = time.process_time()
                 prepared[k] = prepare(sc)
-                prep_cpu += time.thread_time() - t
+                prep_cpu += time.process_time() - t
             p = prepared[k]
         report, _ = execute_run(run, sc, p, record)
         reports.append({"run_id": run.run_id, **report})

@@ -2,11 +2,11 @@
 
 Why: a run's ``timings_s`` are wall times, which on a shared machine measure its load more
 than the run; a campaign's cost is CPU time. :class:`StageCPU` is an ``on_stage`` callback of
-:func:`lab.pipeline.run_scenario` that adds up ``time.thread_time`` per stage, with the world
-and verdict stages under ``execute`` as the pipeline's own timings count them. Thread time,
-not process time: the stages run in the calling thread (BLAS pinned to one thread), while a
-Ray worker's own threads (gRPC, heartbeats) are Ray's cost, which ``bench/campaign.py``
-measures apart.
+:func:`lab.pipeline.run_scenario` that adds up ``time.process_time`` per stage, with the world
+and verdict stages under ``execute`` as the pipeline's own timings count them. Process time,
+not thread time: the recorder encodes partly in the Rerun SDK's own threads (thread time
+missed about 30 % of the record stage's CPU). A Ray worker's own threads (gRPC, heartbeats)
+count too, about 2 % of a run (``bench/campaign.py`` measures them apart).
 """
 
 from __future__ import annotations
@@ -23,10 +23,10 @@ class StageCPU:
     def __init__(self) -> None:
         self.seconds: dict[str, float] = {}
         self._started: dict[str, float] = {}
-        self._t0 = time.thread_time()
+        self._t0 = time.process_time()
 
     def __call__(self, _scenario: str, stage: str, event: str) -> None:
-        now = time.thread_time()
+        now = time.process_time()
         if event == "start":
             self._started[stage] = now
             return
@@ -36,5 +36,5 @@ class StageCPU:
     def result(self) -> dict[str, float]:
         """Seconds per stage and ``total`` (from construction to now), rounded to 0.1 ms."""
         out = {k: round(v, 4) for k, v in self.seconds.items()}
-        out["total"] = round(time.thread_time() - self._t0, 4)
+        out["total"] = round(time.process_time() - self._t0, 4)
         return out
