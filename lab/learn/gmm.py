@@ -33,9 +33,8 @@ __all__ = ["N_INIT", "GaussianMixtureModel", "select_by_bic"]
 SCHEMA = "screwlab.gmm/1"
 #: Initialisations per K of the twist's BIC scan: the k-bins split and four k-means++ seeds.
 N_INIT = 5
-#: Most Lloyd steps that refine each k-means++ seed before EM starts from its labels (they
-#: stop when no label changes; 20 is where the scan's BIC stopped improving, bench/learn.py).
-LLOYD_STEPS = 20
+#: Lloyd steps that refine each k-means++ seed before EM starts from its labels.
+LLOYD_STEPS = 5
 _LOG_2PI = math.log(2.0 * math.pi)
 _EPS10 = 10 * np.finfo(float).eps  # scikit-learn's guard against empty components
 
@@ -263,36 +262,23 @@ def _init_kbins(X: np.ndarray, K: int) -> np.ndarray:
 
 
 def _init_kmeanspp(X: np.ndarray, K: int, rng: np.random.Generator) -> np.ndarray:
-    """Hard responsibilities (n, K): greedy k-means++ seeds (standardised data), then Lloyd
-    steps until no label changes (at most ``LLOYD_STEPS``).
-
-    Greedy as scikit-learn's k-means++: each new centre is the best of ``2 + ln K`` draws
-    (the one leaving the smallest sum of squared distances), which starts EM nearer a good
-    optimum than one draw does.
-    """
+    """Hard responsibilities (n, K): k-means++ seeds (standardised data), then Lloyd steps."""
     n = X.shape[0]
     sd = X.std(0)
     Xs = (X - X.mean(0)) / np.where(sd > 0, sd, 1.0)
-    sq = (Xs * Xs).sum(1)
-    trials = 2 + int(math.log(K))
     centers = np.empty((K, X.shape[1]))
     centers[0] = Xs[rng.integers(n)]
     d2 = ((Xs - centers[0]) ** 2).sum(1)
     for k in range(1, K):
         total = d2.sum()
         p = d2 / total if total > 0 else np.full(n, 1.0 / n)
-        picks = rng.choice(n, size=trials, p=p)
-        cand = Xs[picks]  # (trials, d)
-        dist = np.maximum(sq[None] - 2.0 * cand @ Xs.T + (cand * cand).sum(1)[:, None], 0.0)
-        pot = np.minimum(d2[None], dist)  # (trials, n)
-        best = int(np.argmin(pot.sum(1)))
-        centers[k], d2 = cand[best], pot[best]
-    lab = np.full(n, -1)
-    for _ in range(LLOYD_STEPS + 1):
-        new = np.argmin(sq[None] - 2.0 * centers @ Xs.T + (centers * centers).sum(1)[:, None], 0)
-        if np.array_equal(new, lab):
+        centers[k] = Xs[rng.choice(n, p=p)]
+        d2 = np.minimum(d2, ((Xs - centers[k]) ** 2).sum(1))
+    sq = (Xs * Xs).sum(1)
+    for step in range(LLOYD_STEPS + 1):
+        lab = np.argmin(sq[None] - 2.0 * centers @ Xs.T + (centers * centers).sum(1)[:, None], 0)
+        if step == LLOYD_STEPS:
             break
-        lab = new
         onehot = lab[None, :] == np.arange(K)[:, None]  # (K, n)
         counts = onehot.sum(axis=1)
         filled = counts > 0  # an emptied cluster keeps its centre
