@@ -2,7 +2,7 @@
 pose curve with a covariance band.
 
 unwrap angles -> remove spikes (local polynomial test) -> equidistant deletion to a common length L
--> DTW of each demonstration onto the mean sequence (standardised channels, iterated)
+-> DTW of each demonstration onto the mean sequence (channels scaled by their noise, iterated)
 -> GMM on (t, pose) with K chosen by BIC over 1..k_max (data standardised per column)
 -> GMR at the L sample times.
 
@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lab.learn.arrays import as_array
-from lab.learn.dtw import align_to_reference
+from lab.learn.dtw import _warp_onto, dtw_batch
 from lab.learn.gmm import N_INIT, GaussianMixtureModel, _rng, select_by_bic
 from lab.learn.preprocess import equidistant_delete, remove_spikes, unwrap_angles
 from lab.learn.regression import gmr
@@ -146,6 +146,34 @@ def _clean_demos(
     return clean, n_out
 
 
+def _noise_scale(seqs: np.ndarray) -> np.ndarray:
+    """(d,) robust per-channel noise level: the MAD of second differences, as a white-noise sigma.
+
+    Why not the channels' spread (``lab.learn.dtw.align_to_reference`` standardises by it): in a
+    twist five channels are tremor and drift about a fixed pose, so standardised they weigh as
+    much as the turning angle, and DTW matches their noise instead of the turn (on bottle_cap
+    the aligned angles then scattered by 43 deg, more than the 29 deg of no alignment at all).
+    Scaled by their noise, each channel counts by its signal-to-noise ratio.
+    """
+    d2 = np.diff(seqs, n=2, axis=1).reshape(-1, seqs.shape[2])
+    sigma = np.median(np.abs(d2), axis=0) / (0.6745 * np.sqrt(6.0))
+    return np.where(sigma > 1e-12, sigma, 1.0)
+
+
+def _align(cut: Sequence[np.ndarray], window: int | None, n_iter: int) -> list[np.ndarray]:
+    """DTW of each demonstration onto the mean sequence, iterated; channels scaled by their
+    noise (:func:`_noise_scale`). Returns the aligned demonstrations, each (L, 6)."""
+    S = np.stack(cut)
+    mu, scale = S.reshape(-1, S.shape[2]).mean(axis=0), _noise_scale(S)
+    ref = S.mean(axis=0)
+    aligned = list(S)
+    for _ in range(int(n_iter)):
+        _, paths = dtw_batch((S - mu) / scale, (ref - mu) / scale, window)
+        aligned = [_warp_onto(s, p, len(ref)) for s, p in zip(S, paths, strict=True)]
+        ref = np.mean(aligned, axis=0)
+    return aligned
+
+
 def _fit_gmr(
     aligned: Sequence[np.ndarray],
     t: np.ndarray,
@@ -236,7 +264,7 @@ def learn_twist(
         raise ValueError(f"length must be in [{MIN_SAMPLES}, shortest demo], got {length}")
     clean, n_out = _clean_demos(demos, spike_window, spike_sigmas)
     cut = [equidistant_delete(c, L) for c in clean]
-    aligned = align_to_reference(cut, window=dtw_window, n_iter=dtw_iter)
+    aligned = _align(cut, dtw_window, dtw_iter)
     t = np.arange(L) * dt
     model, curve, mean, cov, mu, sd = _fit_gmr(aligned, t, k_max, gen, n_init)
     avg = np.mean(aligned, axis=0)
