@@ -35,11 +35,12 @@ can be shown side by side, ``lab.replay``):
 from __future__ import annotations
 
 import functools
+import json
 import math
 import os
 import re
 import xml.etree.ElementTree as ET
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -282,26 +283,98 @@ def _urdf_name() -> str:
 
 #: What the twist plots' views show of their 150 x 55 drawings (axes, ticks and titles).
 _PLOT_BOUNDS = rrb.VisualBounds2D(x_range=[-16.0, 156.0], y_range=[-66.0, 12.0])
+#: Entities that are not part of the 3-D scene.
+_NOT_IN_SCENE = ("series", "plots", "key", "verdict", "provenance", "events", "phases", "layout")
+#: Where the 3-D camera sits, seen from the object: distance (m) and elevation (deg) on the side
+#: of the base-to-object line, a little beyond the object, so the arm, the object, the obstacle
+#: and the candidates are all in the picture.
+_EYE_DISTANCE_M = 1.1
+_EYE_ELEVATION_DEG = 40.0
+_EYE_AZIMUTH_DEG = 65.0  # from the base-to-object direction, counter-clockwise seen from above
+
+
+@dataclass(frozen=True)
+class PlotView:
+    """One time-series view: ``/series/<path>``, its y range and the corner of its legend.
+
+    The range is set, not left to the viewer, so a limit or target at the data's edge is not
+    drawn on the plot's border (where it reads as an axis); the legend goes to the corner the
+    lines leave emptiest.
+    """
+
+    path: str
+    y_range: tuple[float, float] | None = None
+    legend: str = "LeftTop"
+
+
+@dataclass(frozen=True)
+class LayoutHints:
+    """What the blueprint is built from; stored in the recording (entity ``/layout``) so
+    ``lab replay A.rrd B.rrd`` lays each side out as it is laid out alone."""
+
+    plots: tuple[PlotView, ...] = ()
+    profile: bool = False
+    phases: bool = False
+    focus: tuple[float, float, float] | None = None
+
+    def to_json(self) -> str:
+        return json.dumps(
+            {
+                "plots": [[p.path, p.y_range, p.legend] for p in self.plots],
+                "profile": self.profile,
+                "phases": self.phases,
+                "focus": self.focus,
+            }
+        )
+
+    @classmethod
+    def from_json(cls, text: str) -> LayoutHints:
+        d = json.loads(text)
+        return cls(
+            plots=tuple(
+                PlotView(p, tuple(r) if r is not None else None, c)  # type: ignore[arg-type]
+                for p, r, c in d["plots"]
+            ),
+            profile=bool(d["profile"]),
+            phases=bool(d["phases"]),
+            focus=tuple(d["focus"]) if d["focus"] is not None else None,  # type: ignore[arg-type]
+        )
+
+    def sharing_ranges(self, other: LayoutHints) -> LayoutHints:
+        """These hints with each plot's y range widened to cover ``other``'s (a comparison
+        shows both sides of a plot on one scale)."""
+        theirs = {p.path: p.y_range for p in other.plots}
+        plots = []
+        for p in self.plots:
+            r = theirs.get(p.path)
+            if p.y_range is not None and r is not None:
+                p = PlotView(p.path, (min(p.y_range[0], r[0]), max(p.y_range[1], r[1])), p.legend)
+            plots.append(p)
+        return LayoutHints(tuple(plots), self.profile, self.phases, self.focus)
+
+
+def _eye(focus: Sequence[float]) -> rrb.EyeControls3D:
+    """An orbital camera on ``focus`` from :data:`_EYE_DISTANCE_M`, beside the arm."""
+    f = np.asarray(focus, dtype=float)
+    out = f[:2] / (np.linalg.norm(f[:2]) or 1.0)
+    az, el = np.radians(_EYE_AZIMUTH_DEG), np.radians(_EYE_ELEVATION_DEG)
+    c, s = math.cos(az), math.sin(az)
+    horiz = np.array([c * out[0] - s * out[1], s * out[0] + c * out[1], 0.0])
+    d = math.cos(el) * horiz + np.array([0.0, 0.0, math.sin(el)])
+    return rrb.EyeControls3D(
+        kind="Orbital", position=f + _EYE_DISTANCE_M * d, look_target=f, eye_up=[0, 0, 1]
+    )
 
 
 def _scene_view(p: str, name: str, focus: Sequence[float] | None) -> rrb.Spatial3DView:
     """The 3-D scene under ``p``: everything but the plots and texts, the TCP trail growing up to
     the time cursor, the camera on ``focus`` when given."""
-    eye = None
-    if focus is not None:
-        f = np.asarray(focus, dtype=float)
-        eye = rrb.EyeControls3D(
-            kind="Orbital",
-            position=f + np.array([0.45, -0.55, 0.35]),
-            look_target=f,
-            eye_up=[0, 0, 1],
-        )
-    hidden = ["series", "plots", "key", "verdict", "provenance", "events", "phases"]
     trail = f"{p}/world/tcp/trail"
+    hidden = [f"- {p}/{h}/**" for h in _NOT_IN_SCENE] + [f"- {p}/{h}" for h in _NOT_IN_SCENE]
     return rrb.Spatial3DView(
         origin=p or "/",
         name=f"{name}scene (base frame, m)",
-        contents=[f"+ {p}/**", *(f"- {p}/{h}/**" for h in hidden), *(f"- {p}/{h}" for h in hidden)],
+        contents=[f"+ {p}/**", *hidden],
         overrides={
             f"{p}/{_urdf_name()}/collision_geometries": rrb.EntityBehavior(visible=False),
             trail: rrb.VisibleTimeRanges(
@@ -310,104 +383,170 @@ def _scene_view(p: str, name: str, focus: Sequence[float] | None) -> rrb.Spatial
                 end=rrb.TimeRangeBoundary.cursor_relative(),
             ),
         },
-        eye_controls=eye,
+        eye_controls=_eye(focus) if focus is not None else None,
     )
 
 
-def _tabs(
-    p: str, plots: Sequence[str], name: str, *, profile: bool
-) -> list[rrb.Container | rrb.View]:
-    """The right-hand tabs: task figures, A1..A7, torques, learned twist, verdict, provenance."""
+def _series_view(p: str, pv: PlotView, *, legend: bool = True) -> rrb.TimeSeriesView:
+    return rrb.TimeSeriesView(
+        origin=f"{p}/series/{pv.path}",
+        name=plot_title(pv.path),
+        axis_y=rrb.ScalarAxis(range=pv.y_range) if pv.y_range is not None else None,
+        plot_legend=rrb.PlotLegend(
+            corner=getattr(rrb.components.Corner2D, pv.legend), visible=legend
+        ),
+    )
 
-    def series_view(path: str, short: bool = False) -> rrb.TimeSeriesView:
-        return rrb.TimeSeriesView(
-            origin=f"{p}/series/{path}",
-            name=plot_title(path),
-            plot_legend=rrb.PlotLegend(visible=not short),
-        )
 
-    tabs: list[rrb.Container | rrb.View] = []
-    task = [series_view(s) for s in _TASK_PLOTS if s in plots]
-    if task:
-        tabs.append(rrb.Grid(*task, grid_columns=2, name="task figures"))
-    for group, label in (("joints", "A1–A7 [deg]"), ("torques", "torques A1–A7 [Nm]")):
-        views = [series_view(s, True) for s in plots if s.startswith(group + "/")]
-        if views:
-            tabs.append(rrb.Grid(*views, grid_columns=2, name=label))
-    if profile:
-        tabs.append(
-            rrb.Vertical(
-                rrb.Spatial2DView(
-                    origin=f"{p}/plots/twist/angle",
-                    name="learned twist: turned angle [deg] vs progress [%]",
-                    visual_bounds=_PLOT_BOUNDS,
-                ),
-                rrb.Spatial2DView(
-                    origin=f"{p}/plots/twist/deviation",
-                    name="learned twist: angle − GMR mean [deg] vs progress [%]",
-                    visual_bounds=_PLOT_BOUNDS,
-                ),
-                name="learned twist",
-            )
-        )
-    tabs.append(rrb.TextDocumentView(origin=f"{p}/verdict", name=f"{name}verdict"))
-    tabs.append(rrb.TextDocumentView(origin=f"{p}/provenance", name="provenance"))
-    return tabs
+def _task_tab(p: str, hints: LayoutHints, name: str) -> rrb.Container | None:
+    views = [_series_view(p, pv) for s in _TASK_PLOTS for pv in hints.plots if pv.path == s]
+    return rrb.Grid(*views, grid_columns=2, name="task figures") if views else None
+
+
+def _group_tab(group: str, label: str) -> Callable[[str, LayoutHints, str], rrb.Container | None]:
+    """A tab of a grid of the plots under ``/series/<group>/`` (one per joint), no legends:
+    the title says what the blue line and the grey limits are."""
+
+    def tab(p: str, hints: LayoutHints, name: str) -> rrb.Container | None:
+        views = [
+            _series_view(p, pv, legend=False)
+            for pv in hints.plots
+            if pv.path.startswith(group + "/")
+        ]
+        return rrb.Grid(*views, grid_columns=2, name=label) if views else None
+
+    return tab
+
+
+def _twist_tab(p: str, hints: LayoutHints, name: str) -> rrb.Container | None:
+    if not hints.profile:
+        return None
+    return rrb.Vertical(
+        rrb.Spatial2DView(
+            origin=f"{p}/plots/twist/angle",
+            name="learned twist: turned angle [deg] vs progress [%]",
+            visual_bounds=_PLOT_BOUNDS,
+        ),
+        rrb.Spatial2DView(
+            origin=f"{p}/plots/twist/deviation",
+            name="learned twist: angle − GMR mean [deg] vs progress [%]",
+            visual_bounds=_PLOT_BOUNDS,
+        ),
+        name="learned twist",
+    )
+
+
+def _verdict_tab(p: str, hints: LayoutHints, name: str) -> rrb.View:
+    return rrb.TextDocumentView(origin=f"{p}/verdict", name=f"{name}verdict")
+
+
+def _provenance_tab(p: str, hints: LayoutHints, name: str) -> rrb.View:
+    return rrb.TextDocumentView(origin=f"{p}/provenance", name=f"{name}provenance")
+
+
+#: The right-hand tabs, in order: ``build(prefix, hints, name)`` makes a tab under the entity
+#: prefix (``name``: "A: " or "" to put in a title), or None when the recording has nothing for
+#: it. One more tab is one more entry.
+TABS: list[Callable[[str, LayoutHints, str], rrb.Container | rrb.View | None]] = [
+    _task_tab,
+    _group_tab("joints", "A1–A7 [deg]"),
+    _group_tab("torques", "torques A1–A7 [Nm]"),
+    _twist_tab,
+    _verdict_tab,
+    _provenance_tab,
+]
 
 
 def layout(
-    prefix: str,
-    plots: Sequence[str],
-    *,
-    profile: bool,
-    phases: bool,
-    focus: Sequence[float] | None = None,
-    title: str = "",
-    active_tab: str | None = None,
+    prefix: str, hints: LayoutHints, *, title: str = "", active_tab: str | None = None
 ) -> rrb.Container:
     """One recording's views under entity ``prefix`` ("" for a file of its own).
 
-    ``plots``: the ``/series`` plot paths present. Left: the 3-D scene over the colour key and
-    the phase lanes; right: tabs of plots (task figures, A1..A7, torques), the learned twist,
-    verdict and provenance, over the event log. ``active_tab``: the first tab whose name
-    contains it is shown (default: the task figures).
+    Left: the 3-D scene beside its colour key, over the phase lanes on ``sim_time``; right: the
+    tabs of :data:`TABS` (task figures, A1..A7, torques, learned twist, verdict, provenance)
+    over the event log. ``active_tab``: the first tab whose name contains it is shown (default:
+    the first). ``title`` names the scene and the verdict (the two sides of a comparison).
     """
     p = prefix.rstrip("/")
     name = f"{title}: " if title else ""
-    scene = _scene_view(p, name, focus)
-    tabs = _tabs(p, plots, name, profile=profile)
+    tabs = [t for t in (build(p, hints, name) for build in TABS) if t is not None]
     names = [str(t.name) for t in tabs]
     active = next((i for i, n in enumerate(names) if active_tab and active_tab in n), 0)
-    right: list[rrb.Container | rrb.View] = [rrb.Tabs(*tabs, active_tab=active)]
-    left: list[rrb.Container | rrb.View] = [scene]
-    bottom: list[rrb.View] = [
-        rrb.Spatial2DView(
-            origin=f"{p}/key",
-            name="colour key",
-            visual_bounds=rrb.VisualBounds2D(x_range=[-0.5, 21.5], y_range=[-0.7, 5.7]),
-        )
+    key = rrb.Spatial2DView(origin=f"{p}/key", name="colour key", visual_bounds=_KEY_BOUNDS)
+    left: list[rrb.Container | rrb.View] = [
+        rrb.Horizontal(_scene_view(p, name, hints.focus), key, column_shares=[4, 1])
     ]
-    if phases:
-        bottom.append(rrb.StateTimelineView(origin=f"{p}/phases", name="phases (sim_time)"))
+    right: list[rrb.Container | rrb.View] = [rrb.Tabs(*tabs, active_tab=active)]
+    if hints.phases:
+        left.append(rrb.StateTimelineView(origin=f"{p}/phases", name="phases (sim_time)"))
         right.append(rrb.TextLogView(origin=f"{p}/events", name="events (sim_time)"))
-    left.append(rrb.Horizontal(*bottom, column_shares=[1, 1][: len(bottom)]))
     return rrb.Horizontal(
-        rrb.Vertical(*left, row_shares=[3, 1]),
+        rrb.Vertical(*left, row_shares=[5, 1][: len(left)]),
         rrb.Vertical(*right, row_shares=[4, 1][: len(right)]),
         column_shares=[5, 4],
     )
 
 
-def blueprint(data: RecordingData) -> rrb.Blueprint:
-    """The recording's default blueprint: :func:`layout`, side panels collapsed."""
-    root = layout(
-        "",
-        [pl.path for pl in data.plots],
+def layout_hints(data: RecordingData) -> LayoutHints:
+    """The hints of a run's recording: its plots with their ranges, what else it shows."""
+    return LayoutHints(
+        plots=tuple(_plot_view(pl) for pl in data.plots),
         profile=data.profile is not None,
         phases=bool(data.phases),
-        focus=data.focus,
+        focus=tuple(float(v) for v in data.focus) if data.focus is not None else None,  # type: ignore[arg-type]
     )
-    return panels(root)
+
+
+def hints_in(path: str | Path) -> LayoutHints:
+    """The layout hints stored in the recording at ``path`` (entity ``/layout``)."""
+    for chunk in check_recording(path).stream():
+        if chunk.entity_path == "/layout":
+            col = chunk.to_record_batch().column(_HINTS_FIELD).to_pylist()
+            return LayoutHints.from_json(col[-1][0])
+    raise RecordingError(f"{path}: the recording has no layout hints (written by an older lab?)")
+
+
+_HINTS_FIELD = "hints"
+_CORNERS = ("LeftTop", "RightTop", "LeftBottom", "RightBottom")
+
+
+def _plot_view(pl: Plot) -> PlotView:
+    """A plot's y range (all its lines, limits included, 8 % room) and its emptiest corner."""
+    vals = [_line_values(pl, ln).reshape(len(ln.t), -1) for ln in pl.lines]
+    finite = [v[np.isfinite(v)] for v in vals]
+    finite = [f for f in finite if f.size]
+    if not finite:
+        return PlotView(pl.path)
+    lo = min(float(f.min()) for f in finite)
+    hi = max(float(f.max()) for f in finite)
+    if pl.path == "clearance":
+        lo = min(lo, 0.0)  # distances from zero, so the margin stands clear of the floor
+    pad = 0.08 * (hi - lo) if hi > lo else max(1.0, abs(hi) * 0.1)
+    y_range = (lo - pad, hi + pad)
+    t0 = min(float(np.min(ln.t)) for ln in pl.lines)
+    t1 = max(float(np.max(ln.t)) for ln in pl.lines)
+    counts = dict.fromkeys(_CORNERS, 0)
+    for ln, v in zip(pl.lines, vals, strict=True):
+        t = np.asarray(ln.t, dtype=float)
+        if len(t) == 2:  # a constant: sample it along the plot like a line is drawn
+            t, v = np.linspace(t[0], t[1], 50), np.linspace(v[0], v[1], 50)
+        u = (t - t0) / (t1 - t0) if t1 > t0 else np.full(len(t), 0.5)
+        w = (v - y_range[0]) / (y_range[1] - y_range[0])
+        for k in range(w.shape[1]):
+            ok = np.isfinite(w[:, k])
+            uu, ww = u[ok], w[ok, k]
+            left, right, low, top = uu < 0.4, uu > 0.6, ww < 0.35, ww > 0.65
+            counts["LeftTop"] += int(np.sum(left & top))
+            counts["RightTop"] += int(np.sum(right & top))
+            counts["LeftBottom"] += int(np.sum(left & low))
+            counts["RightBottom"] += int(np.sum(right & low))
+    legend = min(_CORNERS, key=lambda c: counts[c])  # ties: the order of _CORNERS
+    return PlotView(pl.path, y_range, legend)
+
+
+def blueprint(data: RecordingData) -> rrb.Blueprint:
+    """The recording's default blueprint: :func:`layout`, side panels collapsed."""
+    return panels(layout("", layout_hints(data)))
 
 
 def panels(*parts: rrb.Container | rrb.View) -> rrb.Blueprint:
@@ -427,7 +566,8 @@ def panels(*parts: rrb.Container | rrb.View) -> rrb.Blueprint:
 _URDF_SHAPES = {"box": rr.Boxes3D, "cylinder": rr.Cylinders3D, "capsule": rr.Capsules3D}
 
 
-def _urdf_visual_shapes(tree: rru.UrdfTree) -> list[tuple[str, type]]:
+@functools.cache
+def _urdf_visual_shapes(tree: rru.UrdfTree) -> tuple[tuple[str, type], ...]:
     """(entity path, archetype) of every URDF visual the loader draws as a primitive.
 
     The loader gives primitives no fill mode (they render as see-through wireframes); the
@@ -442,7 +582,7 @@ def _urdf_visual_shapes(tree: rru.UrdfTree) -> list[tuple[str, type]]:
             kind = next(iter(geom), None) if geom is not None else None
             if kind is not None and kind.tag in _URDF_SHAPES:
                 out.append((path, _URDF_SHAPES[kind.tag]))
-    return out
+    return tuple(out)
 
 
 def _log_robot(rec: rr.RecordingStream, motion: JointMotion | None) -> None:
@@ -524,36 +664,54 @@ def _log_bodies(rec: rr.RecordingStream, bodies: Sequence[Body]) -> None:
 
 
 def _band_ellipsoids(band: GMRBand, every: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Centres, 2-sigma half sizes and orientations (xyzw) of every ``every``-th covariance."""
     idx = np.arange(0, len(band.mean), max(1, every))
-    centers, half, quats = [], [], []
-    for i in idx:
-        w, V = np.linalg.eigh(0.5 * (band.cov[i] + band.cov[i].T))
-        if np.linalg.det(V) < 0:
-            V[:, 0] = -V[:, 0]
-        centers.append(band.mean[i])
-        half.append(2.0 * np.sqrt(np.clip(w, 0.0, None)) + 1e-5)
-        quats.append(_quat_xyzw(V))
-    return np.array(centers), np.array(half), np.array(quats)
+    C = np.asarray(band.cov, dtype=float)[idx]
+    w, V = np.linalg.eigh(0.5 * (C + np.swapaxes(C, 1, 2)))
+    V[np.linalg.det(V) < 0, :, 0] *= -1.0  # a rotation, not a reflection
+    half = 2.0 * np.sqrt(np.clip(w, 0.0, None)) + 1e-5
+    return np.asarray(band.mean, dtype=float)[idx], half, Rotation.from_matrix(V).as_quat()
 
 
-def _label_point(P: np.ndarray) -> np.ndarray:
-    """Where a path's label goes: its point farthest from its own start-to-end chord."""
+#: Most points a drawn path keeps (a candidate comes at the DMP's 1 ms, 20 000 points and more).
+_DRAWN_POINTS = 1500
+
+
+def _drawn(P: np.ndarray) -> np.ndarray:
+    """``P`` thinned to at most :data:`_DRAWN_POINTS` evenly spaced samples, both ends kept:
+    at the DMP's speeds the dropped points lie within a fraction of a millimetre of the chord."""
     P = np.asarray(P, dtype=float)
-    P = P[:: max(1, len(P) // 400)]  # a place for a label needs no more than a few hundred
-    if len(P) < 3:
+    if len(P) <= _DRAWN_POINTS:
+        return P
+    idx = np.unique(np.linspace(0, len(P) - 1, _DRAWN_POINTS).round().astype(int))
+    return P[idx]
+
+
+def _label_point(P: np.ndarray, fraction: float) -> np.ndarray:
+    """Where a path's label goes: the point at ``fraction`` of its length. Each method takes
+    its own fraction (:func:`_label_fraction`), so labels of paths that run side by side sit
+    apart along them instead of on top of each other."""
+    P = np.asarray(P, dtype=float)
+    if len(P) < 2:
+        return P[0]
+    s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(P, axis=0), axis=1))]
+    if s[-1] <= 0:
         return P[len(P) // 2]
-    a, b = P[0], P[-1]
-    d = b - a
-    n = float(np.dot(d, d))
-    s = np.clip((P - a) @ d / n, 0.0, 1.0) if n > 0 else np.zeros(len(P))
-    dist = np.linalg.norm(P - (a + s[:, None] * d), axis=1)
-    i = int(np.argmax(dist)) if dist.max() > 1e-3 else len(P) // 2
-    return P[i]
+    return P[int(np.searchsorted(s, fraction * s[-1]).clip(0, len(P) - 1))]
+
+
+def _label_fraction(method: str) -> float:
+    """0.2 … 0.8 along the path, one step per method in :data:`METHOD_COLORS`' order."""
+    names = list(METHOD_COLORS)
+    i = names.index(method) if method in names else 0
+    return 0.2 + 0.6 * i / max(1, len(names) - 1)
+
+
+_STATE = {None: "not checked", False: "infeasible", True: "feasible"}
 
 
 def _candidate_label(c: CandidatePath) -> str:
-    state = {None: "not checked", False: "infeasible", True: "feasible"}[c.feasible]
-    return f"{c.method}{' (selected)' if c.selected else ''}: {state}"
+    return f"{c.method}{' (selected)' if c.selected else ''}: {_STATE[c.feasible]}"
 
 
 def _log_learning(rec: rr.RecordingStream, data: RecordingData) -> None:
@@ -591,7 +749,7 @@ def _log_learning(rec: rr.RecordingStream, data: RecordingData) -> None:
         rec.log(
             f"world/candidates/{cand.method}",
             rr.LineStrips3D(
-                [cand.positions],
+                [_drawn(cand.positions)],
                 colors=(*rgb, alpha),
                 radii=SELECTED_RADIUS_M if cand.selected else CANDIDATE_RADIUS_M,
                 labels=label,
@@ -602,7 +760,7 @@ def _log_learning(rec: rr.RecordingStream, data: RecordingData) -> None:
         rec.log(
             f"world/candidates/{cand.method}/label",
             rr.Points3D(
-                [_label_point(cand.positions)],
+                [_label_point(cand.positions, _label_fraction(cand.method))],
                 colors=rgb,
                 radii=0.004,
                 labels=cand.method + (" (selected)" if cand.selected else ""),
@@ -614,35 +772,57 @@ def _log_learning(rec: rr.RecordingStream, data: RecordingData) -> None:
         _log_profile(rec, data.profile)
 
 
-def _log_key(rec: rr.RecordingStream, data: RecordingData) -> None:
-    """The colour key: one coloured bar per method and per other coloured thing, its name on it.
+#: The colour key's drawing: one row per item, a bar 10 units wide, rows 2.6 units apart.
+_KEY_ROW, _KEY_BAR = 2.6, 10.0
+#: What else the key names, after the six methods.
+_KEY_OTHERS: tuple[tuple[str, RGB], ...] = (
+    ("executed TCP path", TCP_COLOR),
+    ("obstacle", OBSTACLE_COLOR),
+    ("object", OBJECT_COLOR),
+    ("GMR twist ± 2σ", GMR_COLOR),
+    ("demonstrations", DEMO_COLOR),
+)
+_KEY_ITEMS = len(METHOD_COLORS) + len(_KEY_OTHERS)
+_KEY_BOUNDS = rrb.VisualBounds2D(
+    x_range=[-0.6, _KEY_BAR + 0.6], y_range=[-0.9, _KEY_ROW * _KEY_ITEMS - 0.5]
+)
+_KEY_TEXT: RGB = (40, 40, 40)
 
-    Two columns of bars ten units wide; each name is a label centred on its bar, written in
-    the bar's colour, so the bar's ends show the colour on both sides of the name.
+
+def _candidate_key(c: CandidatePath | None, method: str) -> str:
+    if c is None:
+        return method
+    if c.selected:
+        return f"{method}: selected"
+    return f"{method}: {_STATE[c.feasible]}"
+
+
+def _log_key(rec: rr.RecordingStream, data: RecordingData) -> None:
+    """The colour key: a column of coloured bars, each with its name in dark text under it.
+
+    The viewer centres a label under its point, so each name hangs from the middle of its bar's
+    lower edge and never covers a bar; an infeasible candidate's bar is faded as in the scene.
     """
-    items: list[tuple[str, RGB]] = []
     by_method = {c.method: c for c in data.candidates}
+    items: list[tuple[str, tuple[int, ...]]] = []
     for m, rgb in METHOD_COLORS.items():
         c = by_method.get(m)
-        items.append((_candidate_label(c) if c is not None else m, rgb))
-    items += [
-        ("executed TCP path", TCP_COLOR),
-        ("obstacle", OBSTACLE_COLOR),
-        ("object", OBJECT_COLOR),
-        ("GMR twist ± 2σ", GMR_COLOR),
-        ("demonstrations", DEMO_COLOR),
-    ]
-    rows = 6
-    xy = np.array([[11.0 * (i // rows), 1.0 * (i % rows)] for i in range(len(items))])
-    strips = [np.array([p, p + np.array([10.0, 0.0])]) for p in xy]
-    colors = [c for _, c in items]
-    rec.log("key/bars", rr.LineStrips2D(strips, colors=colors, radii=0.3), static=True)
+        faded = c is not None and c.feasible is False
+        items.append((_candidate_key(c, m), (*rgb, 140 if faded else 255)))
+    items += list(_KEY_OTHERS)
+    y = _KEY_ROW * np.arange(len(items))
+    strips = np.stack([np.column_stack([[0.0, _KEY_BAR], [yi, yi]]) for yi in y])
+    rec.log(
+        "key/bars",
+        rr.LineStrips2D(strips, colors=[c for _, c in items], radii=0.35),
+        static=True,
+    )
     rec.log(
         "key/names",
         rr.Points2D(
-            xy + np.array([5.0, -0.45]),  # labels hang below their point: centre on the bar
+            np.column_stack([np.full(len(y), _KEY_BAR / 2), y + 0.35]),
             radii=0.01,
-            colors=colors,
+            colors=_KEY_TEXT,
             labels=[n for n, _ in items],
             show_labels=True,
         ),
@@ -696,7 +876,7 @@ def _log_axes(rec: rr.RecordingStream, path: str, ax: _Axes2D, x_title: str, y_t
         grid.append(np.array([[0.0, v], [W, v]]))
         pts.append([-8.0, v - 1.5])
         labels.append(f"{y:g}")
-    strips = grid + lines
+    strips = np.stack(grid + lines)  # all two-point strips: numpy's fast path
     rec.log(
         f"{path}/axes/lines",
         rr.LineStrips2D(
@@ -727,9 +907,11 @@ def _log_axes(rec: rr.RecordingStream, path: str, ax: _Axes2D, x_title: str, y_t
 _Z_BAND, _Z_DEMOS, _Z_MEAN, _Z_AXES = 10.0, 20.0, 30.0, 40.0
 
 
-def _band_strips(ax: _Axes2D, x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> list[np.ndarray]:
+def _band_strips(ax: _Axes2D, x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """A filled band: one vertical segment per sample, as wide as the samples' spacing."""
-    return [ax.map(np.array([[xi, a], [xi, b]])) for xi, a, b in zip(x, lo, hi, strict=True)]
+    bottom = ax.map(np.column_stack([x, lo]))
+    top = ax.map(np.column_stack([x, hi]))
+    return np.stack([bottom, top], axis=1)  # (n, 2, 2)
 
 
 def _log_profile(rec: rr.RecordingStream, p: Profile) -> None:
@@ -830,15 +1012,24 @@ def _log_deviation(
         )
 
 
+def _line_values(pl: Plot, ln: Line) -> np.ndarray:
+    """``ln``'s values as floats, (n,) or (n, k) for its n times, or ValueError naming it."""
+    values = np.asarray(ln.values, dtype=float)
+    shape = (len(ln.t), len(ln.names)) if ln.names else (len(ln.t),)
+    if values.shape != shape:
+        raise ValueError(
+            f"plot {pl.path}/{ln.name}: {values.shape[0]} values for {len(ln.t)} times"
+        )
+    return values
+
+
 def _log_plots(rec: rr.RecordingStream, plots: Sequence[Plot]) -> None:
+    times: dict[int, rr.TimeColumn] = {}  # most lines share the trace's time array: one column
     for pl in plots:
         for ln in pl.lines:
-            values = np.asarray(ln.values, dtype=float)
-            shape = (len(ln.t), len(ln.names)) if ln.names else (len(ln.t),)
-            if values.shape != shape:
-                raise ValueError(
-                    f"plot {pl.path}/{ln.name}: {values.shape[0]} values for {len(ln.t)} times"
-                )
+            values = _line_values(pl, ln)
+            if id(ln.t) not in times:
+                times[id(ln.t)] = _time(ln.t)
             path = f"series/{pl.path}/{_slug(ln.name)}"
             k = max(1, len(ln.names))
             style = rr.SeriesLines(
@@ -846,7 +1037,7 @@ def _log_plots(rec: rr.RecordingStream, plots: Sequence[Plot]) -> None:
             )
             rec.log(path, style, static=True)
             rec.send_columns(
-                path, indexes=[_time(ln.t)], columns=rr.Scalars.columns(scalars=values)
+                path, indexes=[times[id(ln.t)]], columns=rr.Scalars.columns(scalars=values)
             )
 
 
@@ -879,7 +1070,7 @@ def _log_tcp(rec: rr.RecordingStream, t: np.ndarray, P: np.ndarray) -> None:
     rec.send_columns(
         "world/tcp/trail",
         indexes=[_time(t)],
-        columns=rr.LineStrips3D.columns(strips=list(segs)),
+        columns=rr.LineStrips3D.columns(strips=segs),  # (n, 2, 3): numpy's fast path
     )
     rec.send_columns(
         "world/tcp/point", indexes=[_time(t)], columns=rr.Points3D.columns(positions=P)
@@ -900,8 +1091,10 @@ def write_recording(path: str | Path, data: RecordingData) -> Path:
         with rr.RecordingStream(
             APPLICATION_ID, recording_id=f"{data.scenario}-seed{data.seed}"
         ) as rec:
-            rec.save(tmp, default_blueprint=blueprint(data))
+            hints = layout_hints(data)
+            rec.save(tmp, default_blueprint=panels(layout("", hints)))
             rec.send_recording_name(f"{data.scenario} (seed {data.seed})")
+            rec.log("layout", rr.AnyValues(**{_HINTS_FIELD: hints.to_json()}), static=True)
             rec.log(
                 "verdict", rr.TextDocument(data.verdict_md, media_type="text/markdown"), static=True
             )

@@ -11,7 +11,8 @@ the viewer start a browser itself (on a server that would be a stray child proce
 
 Two recordings are compared in one viewer: their entities are copied under ``/a`` and ``/b`` of
 one merged recording (coordinate frames renamed to match) with a blueprint that puts the two
-layouts of :func:`lab.record.layout` side by side on one shared ``sim_time`` cursor.
+layouts of :func:`lab.record.layout` side by side on one shared ``sim_time`` cursor, each built
+from the layout hints its recording stores, every plot on the y range that covers both sides.
 """
 
 from __future__ import annotations
@@ -184,22 +185,6 @@ def _prefixed_chunks(path: Path, prefix: str):  # type: ignore[no-untyped-def]
             yield from (c.with_entity_path(target) for c in Chunk.from_record_batch(new))
 
 
-def _plots_in(path: Path) -> tuple[list[str], bool, bool]:
-    """The plot paths, whether a twist profile and phases are in the recording at ``path``."""
-    from lab.record import entity_rows
-
-    plots: list[str] = []
-    rows = entity_rows(path)
-    for e in rows:
-        parts = e.strip("/").split("/")
-        if parts[0] == "series" and len(parts) >= 3:
-            p = "/".join(parts[1:-1])
-            if p not in plots:
-                plots.append(p)
-    profile = any(e.startswith("/plots/twist") for e in rows)
-    return plots, profile, "/phases" in rows
-
-
 def _title(path: Path) -> str:
     from lab.record import check_recording
 
@@ -239,12 +224,13 @@ def compare_file(a: str | Path, b: str | Path, out_dir: str | Path | None = None
             )
         )
         stream.write_rrd(tmp_rrd, application_id=COMPARE_APPLICATION_ID, recording_id=key)
-        sides = []
-        for p, pre in zip((pa_, pb_), PREFIXES, strict=True):
-            plots, profile, phases = _plots_in(p)
-            sides.append(
-                record.layout(f"/{pre}", plots, profile=profile, phases=phases, title=_title(p))
+        ha, hb = record.hints_in(pa_), record.hints_in(pb_)
+        sides = [
+            record.layout(
+                f"/{pre}", mine.sharing_ranges(theirs), title=f"{pre.upper()} {_title(p)}"
             )
+            for p, pre, mine, theirs in ((pa_, "a", ha, hb), (pb_, "b", hb, ha))
+        ]
         record.panels(rrb.Horizontal(*sides)).save(COMPARE_APPLICATION_ID, tmp_rbl)
         os.replace(tmp_rrd, rrd)
         os.replace(tmp_rbl, rbl)

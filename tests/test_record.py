@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import rerun.blueprint as rrb
 from rerun.chunk import RrdReader
 
 from lab import record as rec
@@ -254,6 +255,26 @@ def _blueprint(path: Path) -> dict[str, object]:
     return {"views": views, "panels": panels, "overrides": overrides, "viewport": viewport}
 
 
+def _view_properties(path: Path) -> dict[str, dict[str, object]]:
+    """Per view origin, its blueprint properties (``Archetype:field`` -> last value)."""
+    reader = RrdReader(path)
+    (store,) = reader.blueprints()
+    origin_of: dict[str, str] = {}
+    props: dict[str, dict[str, object]] = {}
+    for c in reader.stream(store=store):
+        parts = c.entity_path.strip("/").split("/")
+        if len(parts) < 2 or parts[0] != "view":
+            continue
+        b = c.to_record_batch()
+        if len(parts) == 2 and "ViewBlueprint:space_origin" in b.schema.names:
+            origin_of[parts[1]] = b.column("ViewBlueprint:space_origin").to_pylist()[-1][0]
+        elif len(parts) == 3:
+            for n in b.schema.names:
+                if ":" in n:
+                    props.setdefault(parts[1], {})[n] = b.column(n).to_pylist()[-1]
+    return {origin_of[k]: v for k, v in props.items() if k in origin_of}
+
+
 def test_blueprint_has_every_view_with_units(tmp_path: Path) -> None:
     bp = _blueprint(rec.write_recording(tmp_path / "s.rrd", _data(30)))
     views = {origin: (kind, name) for kind, name, origin in bp["views"]}
@@ -446,3 +467,60 @@ def test_verdict_times_are_on_sim_time() -> None:
     ]
     assert steering["reasons"] == [reason.replace("at t = 3.04", "at plan time 3.04")]
     assert report["approach"]["candidates"][0]["reasons"] == [reason], "the report is unchanged"
+
+
+def test_plots_have_set_ranges_that_hold_their_limits_clear_of_the_border(tmp_path: Path) -> None:
+    """A limit at the data's edge would sit on the plot's border and read as an axis: every
+    range is set in the blueprint, the clearance plot's from below zero, with the margin and
+    the lines inside it; each legend is put in the corner the lines leave empty."""
+    path = rec.write_recording(tmp_path / "s.rrd", _data(40))
+    props = _view_properties(path)
+    lo, hi = props["/series/clearance"]["ScalarAxis:range"][0]
+    assert lo < 0.0 < 10.0 < 50.0 < hi  # zero, the 10 mm margin, the 50 mm start
+    assert 10.0 - lo > 0.05 * (hi - lo), "the margin must stand clear of the bottom"
+    lo, hi = props["/series/joints/A1"]["ScalarAxis:range"][0]
+    assert lo < -170.0 and hi > 170.0
+    # clearance falls from top left to bottom right, the margin lies low: top right is empty
+    corner = props["/series/clearance"]["PlotLegend:corner"][0]
+    assert corner == rrb.components.Corner2D.RightTop.value
+
+
+def test_layout_hints_are_stored_and_read_back(tmp_path: Path) -> None:
+    d = _data(12)
+    path = rec.write_recording(tmp_path / "s.rrd", d)
+    hints = rec.hints_in(path)
+    assert hints == rec.layout_hints(d)
+    assert [p.path for p in hints.plots] == ["clearance", "joints/A1"]
+    assert hints.profile and hints.phases and hints.focus == (0.5, 0.0, 0.1)
+
+
+def test_the_camera_looks_at_the_object_from_beside_the_arm(tmp_path: Path) -> None:
+    props = _view_properties(rec.write_recording(tmp_path / "s.rrd", _data(5)))
+    eye = props["/"]
+    target = np.asarray(eye["EyeControls3D:look_target"][0])
+    position = np.asarray(eye["EyeControls3D:position"][0])
+    np.testing.assert_allclose(target, [0.5, 0.0, 0.1], atol=1e-6)
+    # far enough for the whole arm (0.8 m reach), from above
+    assert 1.0 <= np.linalg.norm(position - target) <= 2.0 and position[2] > target[2] + 0.3
+
+
+def test_the_colour_key_names_hang_under_their_bars_in_dark_text(tmp_path: Path) -> None:
+    path = rec.write_recording(tmp_path / "s.rrd", _data(5))
+    got = {}
+    for c in RrdReader(path).stream():
+        if c.entity_path in ("/key/bars", "/key/names"):
+            got[c.entity_path] = c.to_record_batch().to_pydict()
+    strips = got["/key/bars"]["LineStrips2D:strips"][0]
+    names = got["/key/names"]
+    points = np.asarray(names["Points2D:positions"][0])
+    labels = names["Points2D:labels"][0]
+    assert len(strips) == len(points) == len(labels) == len(rec.METHOD_COLORS) + 5
+    assert "volume_dynamic: selected" in labels and "none: infeasible" in labels
+    for strip, (x, y) in zip(strips, points, strict=True):
+        (x0, y0), (x1, y1) = strip
+        assert y0 == y1 and x0 < x < x1, "the name is centred on its bar"
+        assert y > y0, "the name hangs below its bar (2-D views point y down)"
+    (color,) = names["Points2D:colors"][0]
+    assert max((color >> 24) & 255, (color >> 16) & 255, (color >> 8) & 255) < 80, "dark text"
+    rows = sorted(y for (_, y), _ in strips)
+    assert min(np.diff(rows)) >= 2.0, "room for a line of text between two bars"

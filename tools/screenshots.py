@@ -205,8 +205,7 @@ def _tab_blueprint(path: Path, tab: str, out: Path) -> Path:
     """A copy of the recording's layout with another tab in front (a ``.rbl`` beside it)."""
     from lab import record
 
-    plots, profile, phases = replay._plots_in(path)
-    root = record.layout("", plots, profile=profile, phases=phases, active_tab=tab)
+    root = record.layout("", record.hints_in(path), active_tab=tab)
     rbl = out / f"{path.stem}-{tab.replace(' ', '_')}.rbl"
     record.panels(root).save(record.APPLICATION_ID, rbl)
     return rbl

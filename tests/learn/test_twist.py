@@ -140,3 +140,19 @@ def test_skill_roundtrip_and_bad_input(skill_and_truth):
         learn_twist([np.zeros((80, 5))])
     with pytest.raises(ValueError, match="Generator or an int"):
         learn_twist([np.zeros((80, 6))] * 2, rng=None)
+
+
+def test_dtw_aligns_the_turn_not_the_tremor():
+    """Timing differs by up to +-5 % of the twist between demonstrations: aligned, the angles
+    must agree far better than the raw ones do, and the GMR band must say so (2 sigma of a
+    few degrees, not tens): DTW on channels scaled by their spread matched the tremor of the
+    five still channels instead and left the angles more scattered than no alignment at all."""
+    demos, _ = make_demos(11, wrap=False)
+    sk = learn_twist(demos, rng=np.random.default_rng(0))
+    L = len(sk.t)
+    cut = np.stack([equidistant_delete(d, L) for d in demos])
+    raw_spread = np.degrees(cut[:, :, 5].std(axis=0)).max()
+    aligned_spread = np.degrees(np.stack(sk.aligned)[:, :, 5].std(axis=0)).max()
+    assert raw_spread > 10.0, "the demonstrations must differ in timing for this test"
+    assert aligned_spread < 0.3 * raw_spread
+    assert np.degrees(2 * np.sqrt(sk.cov[:, 5, 5])).max() < 0.5 * 2 * raw_spread
