@@ -218,3 +218,32 @@ def test_sigterm_stops_the_viewer_and_nothing_is_left(rrd: Path) -> None:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
+
+
+def test_a_comparison_puts_both_sides_of_a_plot_on_one_range(rrd: Path, tmp_path: Path) -> None:
+    """Side by side, the same plot must read on the same scale: each side's y range covers both
+    recordings' values (here slip 0 deg on one side, up to 5 deg on the other)."""
+    t = np.arange(20) * 0.1
+    other = rec.write_recording(
+        tmp_path / "o.rrd",
+        rec.RecordingData(
+            scenario="s",
+            seed=2,
+            verdict_md="# s: FAIL\n",
+            provenance_md="# provenance\n",
+            plots=(rec.Plot("twist/slip", (rec.Line("slip", t, np.linspace(0.0, 5.0, 20)),)),),
+        ),
+    )
+    merged = replay.compare_file(rrd, other, tmp_path)
+    reader = RrdReader(merged.with_suffix(".rbl"))
+    origin_of, ranges = {}, {}
+    for c in reader.stream(store=reader.blueprints()[0]):
+        parts = c.entity_path.strip("/").split("/")
+        b = c.to_record_batch()
+        if len(parts) == 2 and "ViewBlueprint:space_origin" in b.schema.names:
+            origin_of[parts[1]] = b.column("ViewBlueprint:space_origin").to_pylist()[-1][0]
+        if len(parts) == 3 and "ScalarAxis:range" in b.schema.names:
+            ranges[parts[1]] = b.column("ScalarAxis:range").to_pylist()[-1][0]
+    by_origin = {origin_of[k]: r for k, r in ranges.items()}
+    a, b = by_origin["/a/series/twist/slip"], by_origin["/b/series/twist/slip"]
+    assert a == b and a[0] < 0.0 and a[1] > 5.0
