@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import base64
 import contextlib
+import itertools
 import json
 import math
 import os
@@ -81,9 +82,15 @@ def time_range(path: Path) -> tuple[float, float]:
 
 
 def default_moments(path: Path) -> list[float]:
-    """Mid-approach, mid first twist, end of the run (s), from the recording's phases."""
+    """Mid-approach, mid first twist, end of the run (s), from the recording's phases.
+
+    Mid-approach is where the TCP has covered half of the approach's path (the arm may stand
+    still for the rest of the phase), read from the recorded TCP positions.
+    """
     starts: list[tuple[float, str]] = []
     end = 0.0
+    tcp_t: list[float] = []
+    tcp_p: list[list[float]] = []
     for chunk in check_recording(path).stream():
         batch = chunk.to_record_batch()
         if "sim_time" in batch.schema.names:
@@ -92,16 +99,41 @@ def default_moments(path: Path) -> list[float]:
             if chunk.entity_path.endswith("/phases"):
                 states = [s[0] for s in batch.column("StateChange:state").to_pylist()]
                 starts += list(zip(t, states, strict=True))
+            if chunk.entity_path.endswith("/world/tcp/point"):
+                tcp_t += t
+                tcp_p += [p[0] for p in batch.column("Points3D:positions").to_pylist()]
     starts.sort()
     bounds = [s for s, _ in starts] + [end]
 
-    def middle(prefix: str, fallback: float) -> float:
+    def phase(prefix: str) -> tuple[float, float] | None:
         for i, (_, name) in enumerate(starts):
             if name.startswith(prefix):
-                return 0.5 * (bounds[i] + bounds[i + 1])
-        return fallback
+                return bounds[i], bounds[i + 1]
+        return None
 
-    return [middle("approach", 0.25 * end), middle("twist", 0.6 * end), max(0.0, end - 0.05)]
+    def middle(prefix: str, fallback: float) -> float:
+        span = phase(prefix)
+        return 0.5 * (span[0] + span[1]) if span else fallback
+
+    def half_travelled(span: tuple[float, float] | None, fallback: float) -> float:
+        if span is None or len(tcp_t) < 2:
+            return fallback
+        pts = sorted((t, p) for t, p in zip(tcp_t, tcp_p, strict=True) if span[0] <= t <= span[1])
+        if len(pts) < 2:
+            return fallback
+        travelled = [0.0]
+        for (_, a), (_, b) in itertools.pairwise(pts):
+            travelled.append(travelled[-1] + math.dist(a, b))
+        if travelled[-1] <= 0:
+            return fallback
+        return next(t for (t, _), d in zip(pts, travelled, strict=True) if d >= travelled[-1] / 2)
+
+    approach = middle("approach", 0.25 * end)
+    return [
+        half_travelled(phase("approach"), approach),
+        middle("twist", 0.6 * end),
+        max(0.0, end - 0.05),
+    ]
 
 
 class DevTools:
