@@ -236,7 +236,8 @@ class Profile:
 class RecordingData:
     """Everything the recording shows; any stage that did not run leaves its part empty.
 
-    ``focus`` (3,) m: where the 3-D view looks (the object), None: the scene's centre.
+    ``focus`` (3,) m: where the 3-D view looks (the object), None: the scene's centre;
+    ``approach_start`` (3,) m: where the approach begins (the camera looks from its side).
     """
 
     scenario: str
@@ -255,6 +256,7 @@ class RecordingData:
     plots: tuple[Plot, ...] = ()
     phases: tuple[Phase, ...] = ()
     focus: np.ndarray | None = None
+    approach_start: np.ndarray | None = None
 
 
 def _quat_xyzw(R: np.ndarray) -> np.ndarray:
@@ -282,15 +284,16 @@ def _urdf_name() -> str:
 
 
 #: What the twist plots' views show of their 150 x 55 drawings (axes, ticks and titles).
-_PLOT_BOUNDS = rrb.VisualBounds2D(x_range=[-16.0, 156.0], y_range=[-66.0, 12.0])
+_PLOT_BOUNDS = rrb.VisualBounds2D(x_range=[-16.0, 156.0], y_range=[-66.0, 16.0])
 #: Entities that are not part of the 3-D scene.
 _NOT_IN_SCENE = ("series", "plots", "key", "verdict", "provenance", "events", "phases", "layout")
 #: Where the 3-D camera sits, seen from the object: distance (m) and elevation (deg) on the side
 #: of the base-to-object line, a little beyond the object, so the arm, the object, the obstacle
 #: and the candidates are all in the picture.
 _EYE_DISTANCE_M = 1.1
-_EYE_ELEVATION_DEG = 40.0
-_EYE_AZIMUTH_DEG = 65.0  # from the base-to-object direction, counter-clockwise seen from above
+_EYE_ELEVATION_DEG = 30.0
+#: From the base-to-object direction, towards the side the approach starts on (seen from above).
+_EYE_AZIMUTH_DEG = 65.0
 
 
 @dataclass(frozen=True)
@@ -316,6 +319,8 @@ class LayoutHints:
     profile: bool = False
     phases: bool = False
     focus: tuple[float, float, float] | None = None
+    #: +1: the camera sits counter-clockwise of the base-to-object line (seen from above), -1: not.
+    eye_side: float = 1.0
 
     def to_json(self) -> str:
         return json.dumps(
@@ -324,6 +329,7 @@ class LayoutHints:
                 "profile": self.profile,
                 "phases": self.phases,
                 "focus": self.focus,
+                "eye_side": self.eye_side,
             }
         )
 
@@ -338,6 +344,7 @@ class LayoutHints:
             profile=bool(d["profile"]),
             phases=bool(d["phases"]),
             focus=tuple(d["focus"]) if d["focus"] is not None else None,  # type: ignore[arg-type]
+            eye_side=float(d.get("eye_side", 1.0)),
         )
 
     def sharing_ranges(self, other: LayoutHints) -> LayoutHints:
@@ -350,14 +357,15 @@ class LayoutHints:
             if p.y_range is not None and r is not None:
                 p = PlotView(p.path, (min(p.y_range[0], r[0]), max(p.y_range[1], r[1])), p.legend)
             plots.append(p)
-        return LayoutHints(tuple(plots), self.profile, self.phases, self.focus)
+        return LayoutHints(tuple(plots), self.profile, self.phases, self.focus, self.eye_side)
 
 
-def _eye(focus: Sequence[float]) -> rrb.EyeControls3D:
-    """An orbital camera on ``focus`` from :data:`_EYE_DISTANCE_M`, beside the arm."""
+def _eye(focus: Sequence[float], side: float = 1.0) -> rrb.EyeControls3D:
+    """An orbital camera on ``focus`` from :data:`_EYE_DISTANCE_M`, beside the arm on ``side``
+    (+1 counter-clockwise of the base-to-object line seen from above, -1 clockwise)."""
     f = np.asarray(focus, dtype=float)
     out = f[:2] / (np.linalg.norm(f[:2]) or 1.0)
-    az, el = np.radians(_EYE_AZIMUTH_DEG), np.radians(_EYE_ELEVATION_DEG)
+    az, el = np.radians(_EYE_AZIMUTH_DEG * side), np.radians(_EYE_ELEVATION_DEG)
     c, s = math.cos(az), math.sin(az)
     horiz = np.array([c * out[0] - s * out[1], s * out[0] + c * out[1], 0.0])
     d = math.cos(el) * horiz + np.array([0.0, 0.0, math.sin(el)])
@@ -366,9 +374,9 @@ def _eye(focus: Sequence[float]) -> rrb.EyeControls3D:
     )
 
 
-def _scene_view(p: str, name: str, focus: Sequence[float] | None) -> rrb.Spatial3DView:
+def _scene_view(p: str, name: str, hints: LayoutHints) -> rrb.Spatial3DView:
     """The 3-D scene under ``p``: everything but the plots and texts, the TCP trail growing up to
-    the time cursor, the camera on ``focus`` when given."""
+    the time cursor, the camera on the hints' focus when given."""
     trail = f"{p}/world/tcp/trail"
     hidden = [f"- {p}/{h}/**" for h in _NOT_IN_SCENE] + [f"- {p}/{h}" for h in _NOT_IN_SCENE]
     return rrb.Spatial3DView(
@@ -383,7 +391,7 @@ def _scene_view(p: str, name: str, focus: Sequence[float] | None) -> rrb.Spatial
                 end=rrb.TimeRangeBoundary.cursor_relative(),
             ),
         },
-        eye_controls=_eye(focus) if focus is not None else None,
+        eye_controls=_eye(hints.focus, hints.eye_side) if hints.focus is not None else None,
     )
 
 
@@ -474,7 +482,7 @@ def layout(
     active = next((i for i, n in enumerate(names) if active_tab and active_tab in n), 0)
     key = rrb.Spatial2DView(origin=f"{p}/key", name="colour key", visual_bounds=_KEY_BOUNDS)
     left: list[rrb.Container | rrb.View] = [
-        rrb.Horizontal(_scene_view(p, name, hints.focus), key, column_shares=[4, 1])
+        rrb.Horizontal(_scene_view(p, name, hints), key, column_shares=[4, 1])
     ]
     right: list[rrb.Container | rrb.View] = [rrb.Tabs(*tabs, active_tab=active)]
     if hints.phases:
@@ -494,7 +502,17 @@ def layout_hints(data: RecordingData) -> LayoutHints:
         profile=data.profile is not None,
         phases=bool(data.phases),
         focus=tuple(float(v) for v in data.focus) if data.focus is not None else None,  # type: ignore[arg-type]
+        eye_side=_eye_side(data.focus, data.approach_start),
     )
+
+
+def _eye_side(focus: np.ndarray | None, start: np.ndarray | None) -> float:
+    """+1 when the approach starts counter-clockwise of the base-to-object line (seen from
+    above), so the camera looks from there and the arm does not hide the approach; else -1."""
+    if focus is None or start is None:
+        return 1.0
+    f, d = np.asarray(focus, dtype=float), np.asarray(start, dtype=float) - np.asarray(focus)
+    return 1.0 if f[0] * d[1] - f[1] * d[0] >= 0.0 else -1.0
 
 
 def hints_in(path: str | Path) -> LayoutHints:
@@ -1186,6 +1204,7 @@ def recording_data(results: RunResults, report: dict[str, Any]) -> RecordingData
         candidates=_candidates(results, report),
         profile=_twist_profile(skill, sc.turn_sign) if skill is not None else None,
         focus=np.asarray(sc.T_base_object()[:3, 3], dtype=float),
+        approach_start=np.asarray(sc.T_base_start()[:3, 3], dtype=float),
     )
 
 

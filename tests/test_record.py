@@ -524,3 +524,17 @@ def test_the_colour_key_names_hang_under_their_bars_in_dark_text(tmp_path: Path)
     assert max((color >> 24) & 255, (color >> 16) & 255, (color >> 8) & 255) < 80, "dark text"
     rows = sorted(y for (_, y), _ in strips)
     assert min(np.diff(rows)) >= 2.0, "room for a line of text between two bars"
+
+
+@pytest.mark.parametrize("start_y", [0.3, -0.3], ids=["ccw", "cw"])
+def test_the_camera_looks_from_the_side_the_approach_starts_on(
+    tmp_path: Path, start_y: float
+) -> None:
+    """The arm stands between base and object: seen from the other side, it hides the approach."""
+    d = _data(5)
+    object.__setattr__(d, "approach_start", np.array([0.5, start_y, 0.4]))
+    props = _view_properties(rec.write_recording(tmp_path / "s.rrd", d))
+    eye = np.asarray(props["/"]["EyeControls3D:position"][0])
+    f = np.array([0.5, 0.0, 0.1])
+    side = f[0] * (eye - f)[1] - f[1] * (eye - f)[0]  # z of base-to-object x object-to-eye
+    assert np.sign(side) == np.sign(start_y)
