@@ -28,17 +28,13 @@ TARGET_COLOR = (40, 140, 60)
 AXES_COLOR = (60, 60, 60)
 
 
-def tightening_views(prefix: str, present: bool) -> list[rrb.View]:
-    """The tab of the torque-angle plot, when the run tightened (else nothing)."""
-    if not present:
-        return []
-    return [
-        rrb.Spatial2DView(
-            origin=f"{prefix}/{ENTITY}",
-            name="tightening: torque [N m] vs angle [deg]",
-            visual_bounds=rrb.VisualBounds2D(x_range=[-18.0, WIDTH + 6.0], y_range=[-92.0, 14.0]),
-        )
-    ]
+def tightening_view(prefix: str) -> rrb.View:
+    """The tab of the torque-angle plot (shown when the run tightened)."""
+    return rrb.Spatial2DView(
+        origin=f"{prefix}/{ENTITY}",
+        name="tightening: torque [N m] vs angle [deg]",
+        visual_bounds=rrb.VisualBounds2D(x_range=[-18.0, WIDTH + 6.0], y_range=[-92.0, 14.0]),
+    )
 
 
 def _ticks(lo: float, hi: float, n: int = 5) -> np.ndarray:
