@@ -11,6 +11,7 @@ figures and plain-word reasons.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from collections.abc import Iterable, Mapping
@@ -38,6 +39,7 @@ from lab.check.limits import (
 )
 from lab.check.path_ik import ObstacleAvoidance, PathIK, solve_paths
 from lab.check.scene import build_scene
+from lab.learn.approach import DETOUR_SIDES
 from lab.models.robot import robot_description
 
 __all__ = ["CandidateCheck", "check_candidates", "resample_candidate"]
@@ -108,6 +110,12 @@ class CandidateCheck:
     start_branch: int = 0
     retimed_by: float = 1.0
     reaches_goal: bool = True
+    #: What planned and solved this path: the candidate's gains, planning obstacles and detour
+    #: variant (:class:`lab.learn.approach.Candidate` ``planner``), and how many waypoints the
+    #: null-space obstacle push acted on.
+    planner: dict[str, Any] = field(default_factory=dict)
+    #: The candidate actually checked (a detour variant of the planned one when that was used).
+    candidate: Any = None
     extra: dict[str, Any] = field(default_factory=dict)
 
     def summary(self) -> dict[str, Any]:
@@ -133,6 +141,7 @@ class CandidateCheck:
             "start_branch": self.start_branch,
             "retimed_by": self.retimed_by,
             "reaches_goal": self.reaches_goal,
+            "planner": dict(self.planner),
             "reasons": list(self.reasons),
         }
 
@@ -253,6 +262,7 @@ def check_candidates(
     held_object: Any = None,
     q_start: np.ndarray | None = None,
     finger_position_m: float | None = None,
+    detours: bool = True,
 ) -> dict[str, CandidateCheck]:
     """Check each candidate TCP path of a scenario; never raises for an infeasible path.
 
@@ -270,9 +280,10 @@ def check_candidates(
     q_start : (7,) rad, the preferred start posture (warm start); a path infeasible from it is
         retried from the other start branches (``CandidateCheck.start_branch``).
     finger_position_m : per-finger opening; ``None`` = fully open.
+    detours : try the detour variants of infeasible field candidates (``False``: the
+        candidates as planned only, e.g. to time the six of them).
     """
     checks = scenario.checks
-    W = int(checks.waypoints)
     margin = float(checks.clearance_margin_m)
     base_model, pairs = _robot(finger_position_m)
     if held_object is not None:
@@ -284,10 +295,84 @@ def check_candidates(
         model = base_model
     scene = build_scene(scenario, static_bodies)
     kinds = dict(zip(scene.names, scene.kinds, strict=True))
-    limits = JointLimits.from_robot()
-    methods = list(candidates)
-    if not methods:
+    if not candidates:
         return {}
+    ctx = _Context(scenario, model, scene, kinds, JointLimits.from_robot(), pairs, margin, ik)
+    tool = set(TOOL_LINKS) | ({_held_body(held_object).name} if held_object is not None else set())
+    out = _check_set(ctx, candidates, orientations_xyzw, q_start, tool)
+    if detours:
+        out = _check_detours(ctx, candidates, out, orientations_xyzw, q_start, tool)
+    return out
+
+
+def _check_detours(
+    ctx: _Context,
+    candidates: Mapping[str, Any],
+    out: dict[str, CandidateCheck],
+    orientations_xyzw: np.ndarray | Mapping[str, np.ndarray],
+    q_start: np.ndarray | None,
+    tool: set[str],
+) -> dict[str, CandidateCheck]:
+    """A field whose own candidate is infeasible gets its detour variants (the same field
+    around the planning obstacles and a virtual copy beside each, so that it goes round one
+    chosen side; docs/method.md §Detour variants), side by side, each checked like a
+    candidate; the first feasible one stands for the method. A variant whose mean error is not
+    below the best feasible candidate's could never be selected and is not checked. A method
+    with no feasible variant keeps its own check, with the variants' reasons added."""
+    out = dict(out)
+    pending = {
+        m: list(DETOUR_SIDES)
+        for m, c in candidates.items()
+        if not out[m].feasible and getattr(c, "variants", None) is not None
+    }
+    notes: dict[str, list[str]] = {}
+    while pending:
+        best = min((c.error_m for c in out.values() if c.feasible), default=math.inf)
+        batch: dict[str, Any] = {}
+        for m in list(pending):
+            side = pending[m].pop(0)
+            v = candidates[m].variants.rollout(side)
+            if v is None:
+                notes.setdefault(m, []).append(f"{side}: no room for the virtual copy")
+            elif v.error_m >= best:
+                notes.setdefault(m, []).append(
+                    f"{side}: not checked, its mean error {v.error_m * 1000:.1f} mm is not "
+                    f"below the feasible {best * 1000:.1f} mm"
+                )
+            else:
+                batch[m] = v
+            if not pending[m]:
+                del pending[m]
+        if not batch:
+            continue
+        for m, r in _check_set(ctx, batch, orientations_xyzw, q_start, tool).items():
+            if r.feasible:
+                out[m] = r
+                pending.pop(m, None)
+                notes.pop(m, None)
+            else:
+                why = r.reasons[0] if r.reasons else "failed a check"
+                notes.setdefault(m, []).append(f"{r.planner.get('detour')}: {why}")
+    for m, parts in notes.items():
+        if not out[m].feasible:
+            reason = "detour variants infeasible too (" + "; ".join(parts) + ")"
+            out[m] = dataclasses.replace(out[m], reasons=[*out[m].reasons, reason])
+    return out
+
+
+def _check_set(
+    ctx: _Context,
+    candidates: Mapping[str, Any],
+    orientations_xyzw: np.ndarray | Mapping[str, np.ndarray],
+    q_start: np.ndarray | None,
+    tool: set[str],
+) -> dict[str, CandidateCheck]:
+    """Check a set of candidates from the preferred start posture, then retry the infeasible
+    ones from the other start branches."""
+    checks = ctx.scenario.checks
+    W = int(checks.waypoints)
+    ik = ctx.ik
+    methods = list(candidates)
     tw, P, R = [], [], []
     for mth in methods:
         c = candidates[mth]
@@ -298,8 +383,6 @@ def check_candidates(
         R.append(r)
     P_arr, R_arr = np.stack(P), np.stack(R)
     q0 = _start_configurations(ik, P_arr[:, 0], R_arr[:, 0], q_start, checks.ik_tolerance_m)
-    ctx = _Context(scenario, model, scene, kinds, limits, pairs, margin, ik)
-    tool = set(TOOL_LINKS) | ({_held_body(held_object).name} if held_object is not None else set())
     out = _check_branch(ctx, methods, candidates, tw, P_arr, R_arr, q0, branch=0)
     # The start posture fixes the arm's branch for the whole warm-started path (elbow, A1
     # forwards or reaching backwards past 170°): a path that fails on one branch may pass on
@@ -362,6 +445,7 @@ def _check_branch(
 ) -> dict[str, CandidateCheck]:
     """IK and every check of ``methods`` (rows of ``P_arr``) from the start postures ``q0``."""
     checks = ctx.scenario.checks
+    avoid = ObstacleAvoidance.from_scene(ctx.scene)
     sol = solve_paths(
         ctx.model,
         P_arr,
@@ -370,12 +454,17 @@ def _check_branch(
         ik=ctx.ik,
         tol_m=checks.ik_tolerance_m,
         tol_rad=IK_ORIENTATION_TOL_RAD,
-        avoid=ObstacleAvoidance.from_scene(ctx.scene),
+        avoid=avoid,
     )
     margin_rad = math.radians(checks.joint_margin_deg)
     out: dict[str, CandidateCheck] = {}
     for k, mth in enumerate(methods):
-        out[mth] = _check_solved(ctx, mth, candidates[mth], sol, k, tw[k], branch, margin_rad)
+        c = candidates[mth]
+        ck = _check_solved(ctx, mth, c, sol, k, tw[k], branch, margin_rad)
+        planner = {**dict(getattr(c, "planner", None) or {})}
+        if avoid.obstacles:
+            planner["null_space_pushes"] = int(avoid.pushes[k])
+        out[mth] = dataclasses.replace(ck, planner=planner, candidate=c)
     return out
 
 

@@ -210,23 +210,35 @@ class AxisKinematics:
 
 
 def _pinned_ik(
-    ik: IKSolver, T: np.ndarray, seed: np.ndarray, iterations: int = 20
+    ik: IKSolver,
+    T: np.ndarray,
+    seed: np.ndarray,
+    iterations: int = 40,
+    max_step_rad: float = 0.2,
 ) -> tuple[np.ndarray, float]:
-    """Newton IK on A1..A6 with A7 pinned at ``seed[6]`` (square 6x6 Jacobian, shadow robot)."""
+    """Newton IK on A1..A6 with A7 pinned at ``seed[6]`` (square 6x6 Jacobian, shadow robot).
+
+    Each step is clamped to ``max_step_rad`` (an undamped step from a far seed or near a
+    singularity can overshoot by a turn onto another branch), and the answer's joints are
+    wrapped to within half a turn of the seed: a joint one full turn away gives the same pose,
+    and the path along the axis is continuous from the seed, so the angle is judged against the
+    limits as the arm really holds it (not "A1 at 405 deg" for an A1 at 45 deg).
+    """
     q = np.asarray(seed, dtype=float).copy()
     R_des = Rotation.from_matrix(T[:3, :3])
-    err = math.inf
     for _ in range(iterations):
         pos, orn = ik.fk(q)
         e_p = T[:3, 3] - pos
         e_o = (R_des * Rotation.from_quat(orn).inv()).as_rotvec()
-        err = float(np.linalg.norm(e_p))
-        if err < 1e-9 and np.linalg.norm(e_o) < 1e-8:
+        if np.linalg.norm(e_p) < 1e-9 and np.linalg.norm(e_o) < 1e-8:
             break
         lin, ang = ik.jacobian(q)
         J = np.vstack([lin[:, :6], ang[:, :6]])
         dq = np.linalg.solve(J.T @ J + 1e-10 * np.eye(6), J.T @ np.concatenate([e_p, e_o]))
-        q[:6] += dq
+        big = float(np.abs(dq).max())
+        q[:6] += dq * min(1.0, max_step_rad / max(big, 1e-300))
+    s = np.asarray(seed, dtype=float)
+    q[:6] = s[:6] + (q[:6] - s[:6] + math.pi) % (2.0 * math.pi) - math.pi
     pos, _ = ik.fk(q)
     return q, float(np.linalg.norm(T[:3, 3] - pos))
 

@@ -3,16 +3,28 @@ potential fields (paper section 2.2, Fig. 3; docs/method.md §Candidate error an
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from lab.learn.dmp import DMP
 from lab.learn.potentials import FIELD_METHODS, METHODS, Superquadric, make_field
 
-__all__ = ["Candidate", "end_error_pct", "plan_candidates"]
+__all__ = ["Candidate", "DetourVariants", "end_error_pct", "plan_candidates", "side_copies"]
+
+#: The detour variants of a field, in the order tried: the primary candidate sees the planning
+#: obstacles alone; each variant adds beside every planning obstacle a copy of it, displaced
+#: sideways by its largest horizontal semi-axis, on the side the detour must NOT take (``left``:
+#: the copy is on the right of the start-to-goal line, so the field steers left).
+DETOUR_SIDES: tuple[str, ...] = ("left", "right")
+#: The methods that get detour variants: the volume fields, which see the obstacle's volume.
+#: The point fields fail differently: with Table 2's gains per boundary point they barely bend
+#: the path, so no side choice makes them clear the arm (measured: no point-field variant was
+#: feasible in any bench/obstacles.py case), while their 52-point rollouts cost about 1 s each.
+DETOUR_METHODS: tuple[str, ...] = ("volume_static", "volume_dynamic")
 
 
 @dataclass(frozen=True, eq=False)
@@ -36,6 +48,10 @@ class Candidate:
     end_error_pct: float
     min_C: float
     collided: bool
+    #: What planned it (reported per candidate): the gains and the planning obstacles used.
+    planner: dict = field(default_factory=dict)
+    #: The candidate's detour variants, rolled out on demand (``None``: it has none).
+    variants: DetourVariants | None = None
 
 
 def end_error_pct(goal: np.ndarray, y_end: np.ndarray, y0: np.ndarray) -> float:
@@ -50,6 +66,112 @@ def end_error_pct(goal: np.ndarray, y_end: np.ndarray, y0: np.ndarray) -> float:
     if den < 1e-12:
         return 0.0 if num < 1e-12 else math.inf
     return 100.0 * num / den
+
+
+def side_copies(
+    obstacles: Sequence[Superquadric], y0: np.ndarray, goal: np.ndarray, side: str
+) -> list[Superquadric]:
+    """The planning obstacles and, beside each, a copy displaced horizontally across the
+    start-to-goal line by its largest horizontal semi-axis, on the side opposite ``side``.
+
+    Why: a field meets an obstacle square across its route at a saddle, and which way it goes
+    round (if at all: a DMP can stall in front of it) follows from small asymmetries, not from
+    where there is room for the arm. A copy on one side makes that side's obstacle wider, so
+    the field goes round the other; the real obstacle is still in the set, so the variant is
+    never less conservative. A copy that would hold the start or the goal is left out.
+    """
+    s = np.asarray(y0, dtype=float)
+    g = np.asarray(goal, dtype=float)
+    d = g - s
+    if len(d) != 3:
+        return list(obstacles)
+    e = np.cross([0.0, 0.0, 1.0], d)  # horizontal, left of the route seen from above
+    if float(np.linalg.norm(e)) < 1e-9:
+        return list(obstacles)
+    e = e / np.linalg.norm(e) * (-1.0 if side == "left" else 1.0)
+    out = list(obstacles)
+    for ob in obstacles:
+        horizontal = np.abs(ob.rotation[:2, :]) @ ob.semi_axes  # extent along base x and y
+        copy = Superquadric(
+            center=ob.center + float(horizontal.max()) * e,
+            semi_axes=ob.semi_axes,
+            exponents=ob.exponents,
+            rotation=ob.rotation,
+        )
+        if min(float(copy.C(s)), float(copy.C(g))) > 0.0:
+            out.append(copy)
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class DetourVariants:
+    """The detour variants of one field method (``DETOUR_SIDES``), rolled out when asked for:
+    most candidates are feasible as planned, and a rollout costs about 0.15 s."""
+
+    dmp: DMP
+    method: str
+    y0: np.ndarray
+    goal: np.ndarray
+    obstacles: tuple[Superquadric, ...]
+    params: Mapping[str, float]
+    dt: float
+    tau: float
+    reference: np.ndarray  # the ``none`` rollout up to tau, for the error
+
+    def rollout(self, side: str) -> Candidate | None:
+        """The variant that goes round ``side`` (one of ``DETOUR_SIDES``), or None when no
+        virtual copy fits beside the obstacles (it would be the primary candidate again)."""
+        shapes = side_copies(self.obstacles, self.y0, self.goal, side)
+        if len(shapes) == len(self.obstacles):
+            return None
+        planner = {"detour": side, "virtual_copies": len(shapes) - len(self.obstacles)}
+        return _rollout(
+            self.dmp,
+            self.method,
+            shapes,
+            self.params,
+            self.y0,
+            self.goal,
+            self.dt,
+            self.tau,
+            self.reference,
+            planner,
+            self.obstacles,
+        )
+
+
+def _rollout(
+    dmp: DMP,
+    method: str,
+    shapes: Sequence[Superquadric],
+    params: Mapping[str, float] | None,
+    y0: np.ndarray,
+    goal: np.ndarray,
+    dt: float,
+    tau: float,
+    reference: np.ndarray | None,
+    planner: dict,
+    obstacles: Sequence[Superquadric],
+) -> Candidate:
+    """One method's rollout around ``shapes``; ``min_C`` is taken on the ``obstacles``."""
+    field_ = make_field(method, shapes, params)
+    r = dmp.rollout(y0=y0, goal=goal, tau=tau, dt=dt, coupling=field_, t_end=dmp.settle_time(tau))
+    mask = r.t <= tau + 1e-12
+    ref = r.Y[mask] if reference is None else reference
+    dist = np.linalg.norm(r.Y[mask] - ref, axis=1)
+    min_C = min((float(np.min(ob.C(r.Y))) for ob in obstacles), default=math.inf)
+    return Candidate(
+        method=method,
+        t=r.t,
+        Y=r.Y,
+        V=r.V,
+        error_m=float(dist.mean()),
+        max_error_m=float(dist.max()),
+        end_error_pct=end_error_pct(goal, r.Y[-1], y0),
+        min_C=min_C,
+        collided=bool(min_C <= 0.0),
+        planner={"gains": dict(params or {}), "detour": None, **planner},
+    )
 
 
 def plan_candidates(
@@ -73,36 +195,26 @@ def plan_candidates(
 
     Returns
     -------
-    dict method -> Candidate, in ``METHODS`` order.
+    dict method -> Candidate, in ``METHODS`` order; each field candidate around obstacles
+    carries its :class:`DetourVariants` (``variants``), for the checker to try when it is
+    infeasible.
     """
     if set(params) != set(FIELD_METHODS):
         raise ValueError(
             f"params must give the field methods {FIELD_METHODS}, got {sorted(params)}"
         )
     tau = dmp.tau_ if tau is None else float(tau)
-    t_end = dmp.settle_time(tau)
-    obstacles = list(obstacles)
+    obstacles = tuple(obstacles)
     g = np.asarray(goal, dtype=float)
     s = np.asarray(y0, dtype=float)
     out: dict[str, Candidate] = {}
     ref = None
     for method in METHODS:
-        field = make_field(method, obstacles, params.get(method))
-        r = dmp.rollout(y0=s, goal=g, tau=tau, dt=dt, coupling=field, t_end=t_end)
+        c = _rollout(dmp, method, obstacles, params.get(method), s, g, dt, tau, ref, {}, obstacles)
         if ref is None:
-            ref = r
-            mask = r.t <= tau + 1e-12
-        dist = np.linalg.norm(r.Y[mask] - ref.Y[mask], axis=1)
-        min_C = min((float(np.min(ob.C(r.Y))) for ob in obstacles), default=math.inf)
-        out[method] = Candidate(
-            method=method,
-            t=r.t,
-            Y=r.Y,
-            V=r.V,
-            error_m=float(dist.mean()),
-            max_error_m=float(dist.max()),
-            end_error_pct=end_error_pct(g, r.Y[-1], s),
-            min_C=min_C,
-            collided=bool(min_C <= 0.0),
-        )
+            ref = c.Y[c.t <= tau + 1e-12]
+        if method in DETOUR_METHODS and obstacles:
+            v = DetourVariants(dmp, method, s, g, obstacles, params[method], dt, tau, ref)
+            c = dataclasses.replace(c, variants=v)
+        out[method] = c
     return out

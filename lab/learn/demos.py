@@ -116,9 +116,29 @@ def _column_shape(
     above = radius + TOOL_COLUMN_BELOW_M  # the fingertips reach below the TCP
     below = radius + column
     c = center + np.array([0.0, 0.0, 0.5 * (above - below)])
-    semi = np.array([a[0] + radius, a[1] + radius, a[2] + 0.5 * (above + below)])
-    expo = np.array([n[0], n[1], max(int(n[2]), COLUMN_EXPONENT) if column > 0 else n[2]])
+    round_ = circumscribing_ellipse_scale(int(n[0]), int(n[1]))
+    semi = np.array(
+        [a[0] * round_ + radius, a[1] * round_ + radius, a[2] + 0.5 * (above + below)]
+    )
+    expo = np.array([1, 1, max(int(n[2]), COLUMN_EXPONENT) if column > 0 else n[2]])
     return Superquadric(center=c, semi_axes=semi, exponents=expo, rotation=R)
+
+
+def circumscribing_ellipse_scale(n0: int, n1: int) -> float:
+    """Factor on the semi-axes of the ellipse ``(x/s a)^2 + (y/s b)^2 = 1`` that encloses the
+    superquadric cross-section ``|x/a|^(2 n0) + |y/b|^(2 n1) <= 1`` (1 for an ellipse).
+
+    Why: a flat face square to the approach is a trap for the potential fields (the gradient
+    is antiparallel to the motion, with no sideways part, so the DMP stalls in front of it
+    instead of going round); the ellipse through the box's corners has no flat face and still
+    holds the whole box, so the fields see a rounded, slightly larger cross-section.
+    """
+    if n0 == 1 and n1 == 1:
+        return 1.0
+    u = np.linspace(0.0, 0.5 * math.pi, 721)
+    x = np.cos(u) ** (1.0 / n0)  # the boundary |x|^(2 n0) + |y|^(2 n1) = 1 in its quadrant
+    y = np.sin(u) ** (1.0 / n1)
+    return float(np.sqrt(np.max(x**2 + y**2)))
 
 
 def tool_column_obstacles(
