@@ -5,10 +5,13 @@ minimum-jerk demonstration (start -> teaching pre-grasp), around the obstacles g
 pipeline grows them (the tool column, ``learner.obstacle_inflation_m`` wide; ``--no-inflation``
 for the bare ones), then checked at ``--waypoints`` waypoints each: warm-started IK with the
 null-space objectives (joint limits; the upper arm's FCL distances to the obstacles), joint
-limits and speeds, certified FCL clearance, self-collision. ``cold_s`` includes building the
-robot model, the self-collision pair list and the scene; ``warm_s`` is the median of
-``--repeats`` further calls. BLAS threads are pinned to one (docs/traps.md §Benchmark threads:
-thread counts change timings on 2 cores).
+limits and speeds, certified FCL clearance, self-collision. All times are CPU time of this
+process (``time.process_time``; the machine may be shared, wall time says little).
+``cold_cpu_s`` includes building the robot model, the self-collision pair list and the scene;
+``six_cpu_s`` is the median of ``--repeats`` further calls checking the six candidates as
+planned (``detours=False``); ``with_detours_cpu_s`` the same with the detour variants of the
+infeasible volume fields rolled out and checked, as the pipeline does. BLAS threads are pinned
+to one (docs/traps.md §Benchmark threads: thread counts change timings on 2 cores).
 
     .venv/bin/python bench/check.py [scenario.yaml] [--waypoints 200] [--repeats 5]
 """
@@ -75,14 +78,17 @@ def main() -> None:
         with IKSolver() as ik:
             from lab.check import check_candidates, select_candidate  # timed cold below
 
-            t0 = time.perf_counter()
-            checks = check_candidates(sc, cands, quat, ik)
-            cold = time.perf_counter() - t0
-            warm = []
+            t0 = time.process_time()
+            checks = check_candidates(sc, cands, quat, ik, detours=False)
+            cold = time.process_time() - t0
+            six, full = [], []
             for _ in range(args.repeats):
-                t0 = time.perf_counter()
+                t0 = time.process_time()
+                check_candidates(sc, cands, quat, ik, detours=False)
+                six.append(time.process_time() - t0)
+                t0 = time.process_time()
                 checks = check_candidates(sc, cands, quat, ik)
-                warm.append(time.perf_counter() - t0)
+                full.append(time.process_time() - t0)
     sel = select_candidate(checks)
     out = {
         "bench": "check",
@@ -90,9 +96,10 @@ def main() -> None:
         "candidates": len(checks),
         "waypoints": args.waypoints,
         "planning_inflation_m": inflation,
-        "cold_s": round(cold, 4),
-        "warm_s": round(statistics.median(warm), 4),
-        "warm_all_s": [round(w, 4) for w in warm],
+        "cold_cpu_s": round(cold, 4),
+        "six_cpu_s": round(statistics.median(six), 4),
+        "six_all_cpu_s": [round(w, 4) for w in six],
+        "with_detours_cpu_s": round(statistics.median(full), 4),
         "target_s": 0.5,
         "per_candidate": [
             {
@@ -110,6 +117,7 @@ def main() -> None:
                 else round(c.min_clearance_time_s, 2),
                 "peak_speed_ratio": round(c.peak_speed_ratio, 3),
                 "start_branch": c.start_branch,
+                "planner": c.planner,
                 "ik_max_residual_m": c.ik_max_residual_m,
                 "clearance_samples": c.clearance_samples,
                 "distance_queries": c.distance_queries,

@@ -22,8 +22,8 @@ __all__ = ["Candidate", "DetourVariants", "end_error_pct", "plan_candidates", "s
 DETOUR_SIDES: tuple[str, ...] = ("left", "right")
 #: The methods that get detour variants: the volume fields, which see the obstacle's volume.
 #: The point fields fail differently: with Table 2's gains per boundary point they barely bend
-#: the path, so no side choice makes them clear the arm (measured: no point-field variant was
-#: feasible in any bench/obstacles.py case), while their 52-point rollouts cost about 1 s each.
+#: the path, so no side choice makes them clear the arm (no point-field variant was feasible on
+#: the bench/obstacles.py failures where they were tried), and a 52-point rollout costs ~1 s.
 DETOUR_METHODS: tuple[str, ...] = ("volume_static", "volume_dynamic")
 
 

@@ -157,3 +157,68 @@ def test_a_path_infeasible_on_the_start_branch_is_retried_on_another(ik) -> None
     assert chk.feasible, chk.reasons
     assert chk.start_branch > 0
     assert np.all(np.abs(np.degrees(chk.q[:, 0])) < 168.0)
+
+
+@dataclass(frozen=True)
+class _Variants:
+    """Stand-in for lab.learn.approach.DetourVariants: one detour per side, or none."""
+
+    by_side: dict
+
+    def rollout(self, side: str):
+        return self.by_side.get(side)
+
+
+def _with_variants(c: StandIn, **by_side: StandIn):
+    @dataclass(frozen=True)
+    class WithVariants(StandIn):
+        variants: _Variants | None = None
+        planner: dict | None = None
+
+    return WithVariants(c.method, c.t, c.Y, c.error_m, c.max_error_m, c.end_error_pct,
+                        variants=_Variants(by_side), planner={"detour": None})  # fmt: skip
+
+
+def _sided(c: StandIn, side: str, method: str) -> StandIn:
+    @dataclass(frozen=True)
+    class Sided(StandIn):
+        planner: dict | None = None
+
+    return Sided(method, c.t, c.Y, c.error_m, c.max_error_m, c.end_error_pct, {"detour": side})
+
+
+def test_an_infeasible_candidate_is_replaced_by_its_first_feasible_detour(faucet, ik) -> None:
+    through = _detour(faucet, 0.0, name="volume_dynamic")
+    high = _detour(faucet, 0.12, name="volume_dynamic")
+    cands = {
+        "volume_dynamic": _with_variants(
+            through, left=_sided(through, "left", "volume_dynamic"),
+            right=_sided(high, "right", "volume_dynamic"),
+        )
+    }  # fmt: skip
+    checks = check_candidates(faucet, cands, _down(faucet), ik)
+    c = checks["volume_dynamic"]
+    assert c.feasible and c.planner["detour"] == "right", c.reasons
+    assert c.candidate.Y is high.Y and c.error_m == high.error_m
+    assert c.planner["null_space_pushes"] >= 0
+    # Without detours the candidate as planned is judged, and says why it fails.
+    plain = check_candidates(faucet, cands, _down(faucet), ik, detours=False)["volume_dynamic"]
+    assert not plain.feasible and plain.planner["detour"] is None
+
+
+def test_failed_detours_add_their_reasons_and_unselectable_ones_are_not_checked(faucet, ik):
+    through = _detour(faucet, 0.0, name="volume_static")
+    worse = StandIn("volume_static", through.t, through.Y, error_m=1.0, max_error_m=1.0)
+    cands = {
+        "high": _detour(faucet, 0.12, name="high"),
+        "volume_static": _with_variants(
+            through, left=_sided(through, "left", "volume_static"),
+            right=_sided(worse, "right", "volume_static"),
+        ),
+    }  # fmt: skip
+    c = check_candidates(faucet, cands, _down(faucet), ik)["volume_static"]
+    assert not c.feasible
+    note = c.reasons[-1]
+    assert note.startswith("detour variants infeasible too (left: ")
+    assert "obstacle 'lamp'" in note
+    assert "right: not checked, its mean error 1000.0 mm is not below the feasible" in note

@@ -187,3 +187,60 @@ def test_a_column_that_would_swallow_the_goal_is_shortened():
     (grown,) = tool_column_obstacles(_one_obstacle(sc, position_m=above_goal), start, goal)
     assert grown.column_m < TOOL_COLUMN_ABOVE_M
     assert grown.shape.C(goal) > 0.0
+
+
+@pytest.mark.parametrize("n", [(1, 1), (2, 2), (4, 4), (1, 4), (10, 3)])
+def test_the_rounded_cross_section_holds_the_whole_box(n):
+    """The ellipse the planner puts in place of a box-like cross-section goes through the box's
+    outermost boundary points and holds every one of them (it has no flat face to stall at)."""
+    from lab.learn.demos import circumscribing_ellipse_scale
+
+    s = circumscribing_ellipse_scale(*n)
+    a, b = 0.05, 0.03
+    u = np.linspace(0.0, 2.0 * np.pi, 2001)
+    x = a * np.sign(np.cos(u)) * np.abs(np.cos(u)) ** (1.0 / n[0])
+    y = b * np.sign(np.sin(u)) * np.abs(np.sin(u)) ** (1.0 / n[1])
+    r = (x / (s * a)) ** 2 + (y / (s * b)) ** 2
+    assert r.max() <= 1.0 + 1e-6 and r.max() > 1.0 - 1e-3  # holds all, touches the corners
+    assert (s == 1.0) == (n == (1, 1))
+
+
+def test_side_copies_put_a_copy_beside_each_obstacle_on_the_other_side():
+    from lab.learn.approach import side_copies
+
+    start, goal = np.array([0.0, 0.0, 0.5]), np.array([0.6, 0.0, 0.5])
+    ob = Superquadric([0.3, 0.0, 0.5], [0.05, 0.08, 0.05], [4, 4, 4])
+    left = side_copies([ob], start, goal, "left")
+    right = side_copies([ob], start, goal, "right")
+    assert left[0] is ob and right[0] is ob  # the real obstacle stays in the set
+    # "left" of the route seen from above (+y for a route along +x) is kept free: the copy is
+    # on the right, one largest horizontal semi-axis away.
+    assert left[1].center == pytest.approx([0.3, -0.08, 0.5])
+    assert right[1].center == pytest.approx([0.3, 0.08, 0.5])
+    # A copy that would hold the start is left out.
+    near = Superquadric([0.02, 0.09, 0.5], [0.05, 0.1, 0.05])
+    assert len(side_copies([near], start, goal, "left")) == 1
+
+
+def test_volume_fields_carry_detour_variants_that_go_round_the_chosen_side():
+    """A box square across a straight horizontal route: the volume dynamic field's detour
+    variants go round the side they are named after and still clear the real box."""
+    from lab.learn.approach import DETOUR_METHODS
+
+    t = np.linspace(0.0, 2.0, 201)
+    s = t / t[-1]
+    start, goal = np.array([0.0, 0.0, 0.5]), np.array([0.8, 0.0, 0.5])
+    Y = start + (10 * s**3 - 15 * s**4 + 6 * s**5)[:, None] * (goal - start)
+    dmp = DMP(n_basis=50, K=1050.0).fit(t, Y)
+    ob = Superquadric([0.4, 0.0, 0.5], [0.08, 0.08, 0.08], [1, 1, 4])  # as the column rounds it
+    cands = plan_candidates(dmp, start, goal, [ob], TABLE2, dt=0.002)
+    assert {m for m, c in cands.items() if c.variants is not None} == set(DETOUR_METHODS)
+    # The dynamic field goes round; the static one, a gradient field, stalls in front of the box
+    # (a local minimum of its potential plus the DMP's attractor) with or without the copy.
+    m = "volume_dynamic"
+    for side, sign in (("left", 1.0), ("right", -1.0)):
+        v = cands[m].variants.rollout(side)
+        assert v.method == m and v.planner["detour"] == side and v.planner["virtual_copies"] == 1
+        assert v.min_C > 0.0 and v.end_error_pct < 0.1  # clears the real box, reaches the goal
+        near = np.abs(v.Y[:, 0] - 0.4) < 0.05  # beside the box: left of the route is +y
+        assert sign * v.Y[near, 1].min() > 0.05, (m, side)
