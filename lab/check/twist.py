@@ -213,7 +213,7 @@ def _pinned_ik(
     ik: IKSolver,
     T: np.ndarray,
     seed: np.ndarray,
-    iterations: int = 40,
+    iterations: int = 20,
     max_step_rad: float = 0.2,
 ) -> tuple[np.ndarray, float]:
     """Newton IK on A1..A6 with A7 pinned at ``seed[6]`` (square 6x6 Jacobian, shadow robot).
@@ -238,7 +238,8 @@ def _pinned_ik(
         big = float(np.abs(dq).max())
         q[:6] += dq * min(1.0, max_step_rad / max(big, 1e-300))
     s = np.asarray(seed, dtype=float)
-    q[:6] = s[:6] + (q[:6] - s[:6] + math.pi) % (2.0 * math.pi) - math.pi
+    turned = np.abs(q[:6] - s[:6]) > math.pi  # only those: the rest stay bit for bit
+    q[:6] = np.where(turned, s[:6] + (q[:6] - s[:6] + math.pi) % (2.0 * math.pi) - math.pi, q[:6])
     pos, _ = ik.fk(q)
     return q, float(np.linalg.norm(T[:3, 3] - pos))
 

@@ -227,3 +227,39 @@ def test_the_grasp_yaw_is_the_equivalent_with_the_most_a7_room(
         best = max(best, min(a - lo, hi - b))
     assert math.radians(choice.a7_room_deg) == pytest.approx(best, abs=1e-9)
     assert "most room" in choice.reason
+
+
+class _LinearArm:
+    """A stand-in IK service whose TCP position is A1..A3 and orientation the rotation vector
+    A4..A6 (A7 ignored): Newton's step is exact, so only the clamp limits it."""
+
+    def __init__(self) -> None:
+        self.visited: list[np.ndarray] = []
+
+    def fk(self, q):
+        self.visited.append(np.array(q, dtype=float))
+        return np.asarray(q[:3], dtype=float), Rotation.from_rotvec(q[3:6]).as_quat()
+
+    def jacobian(self, q):
+        lin, ang = np.zeros((3, 7)), np.zeros((3, 7))
+        lin[:, :3] = np.eye(3)
+        ang[:, 3:6] = np.eye(3)  # exact at small rotations, the case here
+        return lin, ang
+
+
+def test_pinned_ik_takes_clamped_steps_and_keeps_the_seeds_turn():
+    from lab.check.twist import _pinned_ik
+
+    arm = _LinearArm()
+    T = np.eye(4)
+    T[:3, 3] = [1.0, 0.0, 0.0]  # A1 must move 1 rad
+    q, err = _pinned_ik(arm, T, np.zeros(7), max_step_rad=0.2)
+    assert err < 1e-9 and q[0] == pytest.approx(1.0)
+    steps = np.abs(np.diff(np.array(arm.visited), axis=0)).max(axis=1)
+    assert steps.max() <= 0.2 + 1e-12  # no step jumps further than the clamp
+    # A seed one turn away in A1 (the same pose on a real arm) is answered on the seed's turn.
+    seed = np.zeros(7)
+    seed[0] = 1.0 + 2.0 * np.pi
+    T[:3, 3] = [1.0 + 2.0 * np.pi, 0.0, 0.0]
+    q, _ = _pinned_ik(_LinearArm(), T, seed)
+    assert abs(q[0] - seed[0]) <= np.pi
