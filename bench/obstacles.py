@@ -118,6 +118,9 @@ def _run(task: tuple[str, int, float]) -> dict[str, Any]:
     row.update(
         passed=bool(rep["passed"] and clear_ok),
         selected=rep["approach"].get("selected"),
+        selected_detour=next(
+            (c.get("planner", {}).get("detour") for c in cands if c.get("selected")), None
+        ),
         executed_min_clearance_m=clearance,
         feasible=[c["method"] for c in cands if c.get("feasible")],
         candidate_reasons={
@@ -157,6 +160,7 @@ def main() -> None:
             (r["executed_min_clearance_m"] for r in passed), default=None
         ),
         "selected": dict(Counter(str(r.get("selected")) for r in rows)),
+        "selected_detour": dict(Counter(str(r.get("selected_detour")) for r in rows)),
         "per_scenario": {k: {**v, "selected": dict(v["selected"])} for k, v in per.items()},
         "wall_s": round(time.perf_counter() - t0, 1),
         "failures": [r for r in rows if not r["passed"]],
