@@ -1,18 +1,17 @@
 """Obstacles on the bolt routes: a blocked approach fails with its reasons and exit 1.
 
 The shipped bolt scenarios with obstacles (``bolt_m24_steel_box``, ``bolt_m30_nylon_lamp``) run
-with every scenario in ``test_scenarios.py``; ``bolt_m20_steel_hooded`` blocks the route on
-purpose: a box-like hood holds the pre-grasp pose: the run fails (exit 1, not executed), and
-every candidate that reaches the goal names the obstacle it hits.
+with every scenario in ``test_scenarios.py``; here a route is blocked on purpose: an obstacle
+swallows the pre-grasp pose: the run fails (exit 1, not executed), and every candidate that
+reaches the goal names the obstacle it hits.
 """
 
 from __future__ import annotations
 
 import json
 
-import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation
+import yaml
 
 from lab.cli import main
 from lab.paths import SCENARIO_DIR
@@ -21,23 +20,26 @@ from lab.scenario import load_scenario
 
 @pytest.fixture(scope="module")
 def blocked(tmp_path_factory: pytest.TempPathFactory) -> tuple[int, dict]:
-    """The shipped blocked route, run through the CLI."""
-    path = SCENARIO_DIR / "bolt_m20_steel_hooded.yaml"
-    tmp = tmp_path_factory.mktemp("blocked")
-    code = main(["run", str(path), "--no-record", "--out", str(tmp / "out")])
-    return code, json.loads((tmp / "out" / "bolt_m20_steel_hooded.json").read_text())
-
-
-def test_the_shipped_blocked_route_is_bolt_m20_steel_with_a_hood_over_its_pregrasp() -> None:
     base = load_scenario(SCENARIO_DIR / "bolt_m20_steel.yaml")
-    sc = load_scenario(SCENARIO_DIR / "bolt_m20_steel_hooded.yaml")
-    (hood,) = sc.obstacles
-    assert sc.expect.passed is False and sc.object == base.object and sc.task == base.task
-    pre = sc.T_base_pregrasp()[:3, 3]
-    R = Rotation.from_euler("xyz", hood.rpy_deg, degrees=True).as_matrix()
-    local = (pre - np.asarray(hood.position_m)) @ R
-    assert np.sum((local / np.asarray(hood.semi_axes_m)) ** (2 * np.asarray(hood.exponents))) < 1
-    assert min(hood.exponents) > 1 and hood.rpy_deg[2] % 90.0 != 0.0  # box-like and rotated
+    data = yaml.safe_load((SCENARIO_DIR / "bolt_m20_steel.yaml").read_text())
+    pre = base.T_base_pregrasp()[:3, 3]
+    data["name"] = "bolt_m20_steel_blocked"
+    data["obstacles"] = [
+        {
+            "name": "hood",
+            "shape": "superquadric",
+            "exponents": [4, 4, 4],
+            "position_m": [float(pre[0]), float(pre[1]), float(pre[2]) + 0.03],
+            "rpy_deg": [0.0, 0.0, 35.0],
+            "semi_axes_m": [0.06, 0.06, 0.05],
+        }
+    ]
+    data["expect"] = {"passed": False}
+    tmp = tmp_path_factory.mktemp("blocked")
+    path = tmp / "bolt_m20_steel_blocked.yaml"
+    path.write_text(yaml.safe_dump(data))
+    code = main(["run", str(path), "--no-record", "--out", str(tmp / "out")])
+    return code, json.loads((tmp / "out" / "bolt_m20_steel_blocked.json").read_text())
 
 
 def test_a_blocked_route_exits_1_and_is_not_executed(blocked) -> None:
