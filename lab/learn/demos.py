@@ -117,9 +117,7 @@ def _column_shape(
     below = radius + column
     c = center + np.array([0.0, 0.0, 0.5 * (above - below)])
     round_ = circumscribing_ellipse_scale(int(n[0]), int(n[1]))
-    semi = np.array(
-        [a[0] * round_ + radius, a[1] * round_ + radius, a[2] + 0.5 * (above + below)]
-    )
+    semi = np.array([a[0] * round_ + radius, a[1] * round_ + radius, a[2] + 0.5 * (above + below)])
     expo = np.array([1, 1, max(int(n[2]), COLUMN_EXPONENT) if column > 0 else n[2]])
     return Superquadric(center=c, semi_axes=semi, exponents=expo, rotation=R)
 
