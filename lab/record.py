@@ -1291,10 +1291,22 @@ def _candidates(results: RunResults, report: dict[str, Any]) -> tuple[CandidateP
     if results.plan is None:
         return ()
     rows = {c["method"]: c for c in report["approach"]["candidates"]}
+    checks = results.checked.checks if results.checked is not None else {}
     return tuple(
-        CandidatePath(m, np.asarray(c.Y), rows[m]["feasible"], bool(rows[m]["selected"]))
+        CandidatePath(
+            m,
+            np.asarray(_checked_path(c, checks.get(m))),
+            rows[m]["feasible"],
+            bool(rows[m]["selected"]),
+        )
         for m, c in results.plan.candidates.items()
     )
+
+
+def _checked_path(planned: Any, check: Any) -> Any:
+    """The path the checker judged: a detour variant of the planned candidate when it used one."""
+    checked = getattr(check, "candidate", None)
+    return checked.Y if checked is not None else planned.Y
 
 
 def _gmr_where_executed(results: RunResults) -> GMRBand | None:

@@ -538,3 +538,13 @@ def test_the_camera_looks_from_the_side_the_approach_starts_on(
     f = np.array([0.5, 0.0, 0.1])
     side = f[0] * (eye - f)[1] - f[1] * (eye - f)[0]  # z of base-to-object x object-to-eye
     assert np.sign(side) == np.sign(start_y)
+
+
+def test_a_candidate_is_drawn_as_checked_when_a_detour_variant_stood_for_it() -> None:
+    from types import SimpleNamespace
+
+    planned = SimpleNamespace(Y=np.zeros((3, 3)))
+    detour = SimpleNamespace(Y=np.ones((3, 3)))
+    assert rec._checked_path(planned, SimpleNamespace(candidate=detour)) is detour.Y
+    assert rec._checked_path(planned, SimpleNamespace(candidate=None)) is planned.Y
+    assert rec._checked_path(planned, None) is planned.Y
