@@ -35,6 +35,8 @@ class ExecutionFigures:
     ``turned_angle_deg`` is the object joint's rotation counted positive in the task's sense
     (``task.direction``); ``axial_advance_mm`` and ``expected_advance_mm`` are signed along the
     object's +z (tightening a right-hand thread is negative). Joint arrays are over A1..A7.
+    ``slip_deg`` is the worst grip's peak |slip| (each grip is judged on its own, ``grips``
+    lists them all).
     """
 
     executed: bool
@@ -66,10 +68,12 @@ class ExecutionFigures:
     joint_lower_deg: tuple[float, ...]
     joint_upper_deg: tuple[float, ...]
     phase_sim_time_s: dict[str, float] = field(default_factory=dict)
-    #: Phases whose time base was scaled to keep their commanded joint speeds within the data
-    #: sheet (with the executor's speed fraction): executed / planned duration. The approach
-    #: is always scaled (its peak set to the fraction, faster or slower than planned); the
-    #: twist is listed only when its learned profile asked the wrist for more.
+    #: Every commanded move, checked against the data sheet's joint speeds (with the
+    #: executor's speed fraction) before it is executed: executed / planned duration, in
+    #: execution order (``approach``, ``descend``, ``twist``, ``turn_back`` the largest over
+    #: the regrasps, ``retract``). The approach is always scaled (its peak set to the
+    #: fraction, faster or slower than planned); the others are only slowed, 1.0 where they
+    #: fitted as planned (> 1: that phase was retimed by this factor).
     retimed: dict[str, float] = field(default_factory=dict)
     #: The first grip's yaw and why it was chosen (``lab.check.twist.GraspYawChoice.as_dict``).
     grasp_yaw: dict[str, object] | None = None

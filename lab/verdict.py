@@ -1,12 +1,12 @@
 """Verdict: each measured figure against the scenario's ``expect`` block, in plain words.
 
 The defaults every scenario must meet: turned angle within ±3° of the target, axial
-advance within 0.1 mm of pitch × turns, slip ≤ 2°, executed end error ≤ 0.1 %, executed clearance
-≥ the margin, no obstacle contact, no joint over its position, speed or torque limit, the grip
-force reached, the faucet's end stop never passed. Every failed expectation is listed, not only
-the first, so a user sees all that went wrong in one run. What the scenario states about the plan
-(the selected method, whether the plain DMP path collides) is judged too (:func:`judge_plan`),
-so a stated expectation is never checked only by a test.
+advance within 0.1 mm of pitch × turns, slip ≤ 2° in every grip, executed end error ≤ 0.1 %,
+executed clearance ≥ the margin, no obstacle contact, no joint over its position, speed or
+torque limit, the grip force reached, the faucet's end stop never passed. Every failed
+expectation is listed, not only the first, so a user sees all that went wrong in one run. What
+the scenario states about the plan (the selected method, whether the plain DMP path collides)
+is judged too (:func:`judge_plan`), so a stated expectation is never checked only by a test.
 """
 
 from __future__ import annotations
@@ -62,8 +62,7 @@ def judge(scenario: Scenario, figures: ExecutionFigures) -> Verdict:
             f"axial advance {f.axial_advance_mm:.3f} mm, expected {f.expected_advance_mm:.3f} mm "
             f"(off by {adv:+.3f} mm > ±{ex.advance_tol_mm} mm allowed)"
         )
-    if not f.slip_deg <= ex.slip_max_deg:
-        fails.append(f"slip {f.slip_deg:.2f} deg > {ex.slip_max_deg} deg allowed")
+    fails.extend(_slip_failures(f, ex.slip_max_deg))
     if not f.release_disturbance_deg <= ex.slip_max_deg:
         fails.append(
             f"release and retract turned the object by {f.release_disturbance_deg:.2f} deg "
@@ -126,6 +125,22 @@ def judge_plan(
                 f"{wanted} (expect.plain_dmp_collides)"
             )
     return fails
+
+
+def _slip_failures(f: ExecutionFigures, slip_max_deg: float) -> list[str]:
+    """Each grip's peak slip against the limit: a grip slips or holds on its own, so several
+    grips are not summed (a 720 deg turn in three grips holds as well as one grip does)."""
+    grips = [g["slip_deg"] for g in f.grips]
+    if len(grips) <= 1:
+        if not f.slip_deg <= slip_max_deg:
+            return [f"slip {f.slip_deg:.2f} deg > {slip_max_deg} deg allowed"]
+        return []
+    n = len(grips)
+    return [
+        f"grip {i}/{n}: slip {s:.2f} deg > {slip_max_deg} deg allowed"
+        for i, s in enumerate(grips, 1)
+        if not s <= slip_max_deg
+    ]
 
 
 def _joint_failures(f: ExecutionFigures) -> list[str]:

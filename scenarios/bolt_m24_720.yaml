@@ -23,4 +23,3 @@ task:
 
 expect:
   regrasps: 2
-  slip_max_deg: 3.0                # three grips: the slip figure sums each grip's peak

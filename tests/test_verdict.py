@@ -215,3 +215,17 @@ def test_limits_compare_with_the_stated_tolerance(
     """One tolerance (lab.check.limits.LIMIT_TOLERANCE) for speeds, positions and torques: a
     figure exactly at its limit is at it (seed 8 of the faucet failed on "180.0 > 180.0")."""
     assert judge(faucet, good(**changes)).passed is passes
+
+
+def _grip(slip_deg: float) -> dict[str, float]:
+    return {"turned_deg": 30, "advance_mm": 0, "slip_deg": slip_deg, "regrasp_disturbance_deg": 0}
+
+
+def test_slip_is_judged_per_grip_not_summed(faucet: Scenario) -> None:
+    """Three grips of 1.5 deg each hold (4.5 deg summed would not); one grip of 2.5 deg fails,
+    named with its number."""
+    held = good(slip_deg=1.5, grips=(_grip(1.5), _grip(1.2), _grip(1.5)))
+    assert judge(faucet, held).passed
+    slipped = good(slip_deg=2.5, grips=(_grip(0.4), _grip(2.5), _grip(0.3)))
+    fails = judge(faucet, slipped).failures
+    assert fails == ["grip 2/3: slip 2.50 deg > 2.0 deg allowed"]

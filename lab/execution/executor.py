@@ -158,10 +158,11 @@ def _run_phases(
     psi = kin.psi_ref
     grip_forces: list[float] = []
     grips: list[_Grip] = []
+    retimed = {"approach": approach_scale}
     for i, seg in enumerate(segments):
         adv = world.object_advance()
         if i == 0:
-            phases.descend(run, kin, h_pre, adv, psi, seg.psi0)
+            retimed["descend"] = phases.descend(run, kin, h_pre, adv, psi, seg.psi0)
         psi = seg.psi0
         q_grip = kin.q(adv, psi)
         grip_forces.append(phases.close(run, scenario, q_grip, "close" if i == 0 else "regrip"))
@@ -174,9 +175,10 @@ def _run_phases(
         grips.append(_Grip(start, (world.object_angle(), world.object_advance()), slip))
         phases.release(run, q_last, opening)
         if seg.turn_back_rad != 0.0:
-            psi = phases.turn_back(run, kin, psi, seg.turn_back_rad)
+            psi, scale = phases.turn_back(run, kin, psi, seg.turn_back_rad)
+            retimed["turn_back"] = max(retimed.get("turn_back", 1.0), scale)
     theta_release = world.object_angle()
-    phases.retract(run, kin, h_pre, psi)
+    retimed["retract"] = phases.retract(run, kin, h_pre, psi)
     run.finish()
     theta_end = world.object_angle()
     return _Measured(
@@ -186,7 +188,7 @@ def _run_phases(
         end_error_pct=end_error_pct,
         end_error_m=end_error_m,
         release_disturbance=abs(theta_end - theta_release),
-        retimed=_retimed(approach_scale, twist),
+        retimed=_retimed(retimed, twist),
         grips=_grip_figures(grips, theta_end, scenario.turn_sign),
     )
 
@@ -218,12 +220,13 @@ def _grip_figures(
     return tuple(out)
 
 
-def _retimed(approach_scale: float, twist: TwistPlan) -> dict[str, float]:
-    """Which phases were retimed to the speed limits, and by how much (duration factor)."""
-    out = {"approach": approach_scale}
-    if twist.time_scale != 1.0:
-        out["twist"] = twist.time_scale
-    return out
+def _retimed(moves: dict[str, float], twist: TwistPlan) -> dict[str, float]:
+    """Every commanded move's time factor (executed / planned duration) in execution order:
+    the approach, the descent, the twist strokes, the turn-backs (the largest) and the
+    retract; 1.0 where the move fitted the speed limits as planned."""
+    order = ("approach", "descend", "twist", "turn_back", "retract")
+    out = {**moves, "twist": twist.time_scale}
+    return {k: float(out[k]) for k in order if k in out}
 
 
 def _figures(
@@ -239,7 +242,7 @@ def _figures(
         turned_angle_deg=math.degrees(m.turned) * scenario.turn_sign,
         axial_advance_mm=m.advance * 1000.0,
         expected_advance_mm=scenario.expected_advance_m * 1000.0,
-        slip_deg=math.degrees(run.slip_total),
+        slip_deg=math.degrees(run.slip_worst),
         regrasps=twist.regrasps if executed else 0,
         grip_force_commanded_n=float(scenario.grasp.force_n),
         grip_force_reached_n=m.grip_force,

@@ -72,6 +72,8 @@ def retime(
     speed_fraction: float,
     min_duration: float = 0.2,
     accel_ramp_s: float = ACCEL_RAMP_S,
+    *,
+    slow_only: bool = False,
 ) -> JointPath:
     """Scale time uniformly so the peak joint speed is ``speed_fraction`` of its limit, or
     slower where the acceleration bound ``max_speed / accel_ramp_s`` needs it.
@@ -79,7 +81,8 @@ def retime(
     The shape of the path and its relative speed profile (a DMP's smooth bell) are kept; the
     path may get faster or slower than planned (a time scale ``k`` divides speeds by ``k`` and
     accelerations by ``k²``). ``t (n,)`` s, ``q (n,7)`` rad; ``accel_ramp_s = 0``: no
-    acceleration bound.
+    acceleration bound. ``slow_only``: a path that already fits keeps its timing (a move
+    timed by its own rule, e.g. the axis moves' TCP speed, is only ever slowed down).
     """
     t = np.asarray(t, dtype=float) - float(t[0])
     q = np.asarray(q, dtype=float)
@@ -90,6 +93,8 @@ def retime(
     if accel_ramp_s > 0:
         accel_ratio = float(np.max(peak_accel(t, q) * accel_ramp_s / max_speed))
         scale = max(scale, float(np.sqrt(accel_ratio)))
+    if slow_only:
+        scale = max(scale, 1.0)
     return JointPath(t * scale, q)
 
 

@@ -16,7 +16,8 @@ from lab.execution.paths import JointPath, min_jerk, retime, trim_still_tail
 from lab.scenario import Scenario
 from lab.sim.runner import Runner
 
-#: Peak joint speed of the retimed approach, as a fraction of each data-sheet limit.
+#: Peak joint speed of the retimed approach, as a fraction of each data-sheet limit; the axis
+#: moves (descent, turn-back, retract) are slowed to it where they would exceed it.
 APPROACH_SPEED_FRACTION = 0.8
 #: The approach path ends where all its remaining motion is within this of its end [rad]
 #: (per joint; the DMP's settle tail). The followed path then deviates from the checked one
@@ -80,6 +81,21 @@ def axis_path(
     return JointPath(s * T, q)
 
 
+def axis_move(
+    kin: AxisKinematics, h0: float, h1: float, psi0: float, psi1: float, max_speed: np.ndarray
+) -> tuple[JointPath, float]:
+    """:func:`axis_path`, slowed down uniformly (never sped up) by the one retiming rule of
+    :func:`lab.execution.paths.retime` where a joint would exceed ``APPROACH_SPEED_FRACTION``
+    of its data-sheet speed or the acceleration bound; and that time factor (1.0: as timed).
+
+    The TCP speed bound alone does not bound the joints: near a stretched or folded posture
+    (a tilted axis, a low fixture) a few cm/s along the axis can ask a wrist joint for more.
+    """
+    path = axis_path(kin, h0, h1, psi0, psi1, max_speed)
+    slowed = retime(path.t, path.q, max_speed, APPROACH_SPEED_FRACTION, slow_only=True)
+    return slowed, slowed.duration / path.duration
+
+
 def trimmed_approach(path: JointPath, dt: float, sample_every: int) -> tuple[JointPath, int]:
     """The approach without its still tail, and how many steps to follow it.
 
@@ -123,11 +139,13 @@ def settle(run: Runner, q_end: np.ndarray) -> None:
 
 def descend(
     run: Runner, kin: AxisKinematics, h_pre: float, h_to: float, psi_from: float, psi_to: float
-) -> None:
+) -> float:
     """Straight down the axis from the pre-grasp height ``h_pre`` to ``h_to`` m, the wrist
-    turning to the grip yaw (hex flats to the pads)."""
+    turning to the grip yaw (hex flats to the pads); returns the retiming factor."""
     run.begin("descend", FREE_SOLVER_ITERATIONS)
-    follow(run, axis_path(kin, h_pre, h_to, psi_from, psi_to, run.r.max_speed))
+    path, scale = axis_move(kin, h_pre, h_to, psi_from, psi_to, run.r.max_speed)
+    follow(run, path)
+    return scale
 
 
 def close(run: Runner, scenario: Scenario, q_hold: np.ndarray, phase: str = "close") -> float:
@@ -207,16 +225,21 @@ def release(run: Runner, q_hold: np.ndarray, opening: float) -> None:
     hold(run, q_hold, RELEASE_S)
 
 
-def turn_back(run: Runner, kin: AxisKinematics, psi: float, back: float) -> float:
-    """Open, turn the wrist back by ``back`` rad for the next grip; returns the new yaw."""
+def turn_back(run: Runner, kin: AxisKinematics, psi: float, back: float) -> tuple[float, float]:
+    """Open, turn the wrist back by ``back`` rad for the next grip; returns the new yaw and
+    the retiming factor."""
     run.begin("turn_back", CONTACT_SOLVER_ITERATIONS)
     adv = run.world.object_advance()
-    follow(run, axis_path(kin, adv, adv, psi, psi - back, run.r.max_speed))
-    return psi - back
+    path, scale = axis_move(kin, adv, adv, psi, psi - back, run.r.max_speed)
+    follow(run, path)
+    return psi - back, scale
 
 
-def retract(run: Runner, kin: AxisKinematics, h_pre: float, psi: float) -> None:
-    """Straight up the axis by the pre-grasp height ``h_pre`` m, then a short hold."""
+def retract(run: Runner, kin: AxisKinematics, h_pre: float, psi: float) -> float:
+    """Straight up the axis by the pre-grasp height ``h_pre`` m, then a short hold; returns
+    the retiming factor."""
     run.begin("retract", CONTACT_SOLVER_ITERATIONS)
     adv = run.world.object_advance()
-    follow(run, axis_path(kin, adv, adv + h_pre, psi, psi, run.r.max_speed), hold_s=0.1)
+    path, scale = axis_move(kin, adv, adv + h_pre, psi, psi, run.r.max_speed)
+    follow(run, path, hold_s=0.1)
+    return scale

@@ -29,6 +29,13 @@ from lab.sim.world import World
 #: feed-forward path to ~0.02° at data-sheet speeds without ringing against contacts.
 ARM_POSITION_GAIN = 0.3
 ARM_VELOCITY_GAIN = 1.0
+#: While the pads hold the part, their contact manifolds are rebuilt every this many steps
+#: (:meth:`Runner.refresh_pad_contacts`). Bullet keeps a cached contact point's world normal
+#: while pad and part turn together, so over a twist the normals go stale by up to the turned
+#: angle and push the part sideways against its thread bearing and the stiff arm: A6 saturated
+#: at its 40 Nm mid-twist (bolt_m20_tilted, seed 20: pad-part side force 160 N). Rebuilt every
+#: 8 steps (33 ms) its peak is 23 Nm, every step 22.7 Nm, and the slip halves.
+PAD_REFRESH_EVERY = 8
 #: Clearance queries look this far [m]; farther counts as this value.
 CLEARANCE_RANGE_M = 0.5
 #: Joint states buffered before they are folded into the peaks.
@@ -80,7 +87,8 @@ class Runner:
     coupling_error: float = 0.0
     end_stop: bool = False
     max_abs_angle: float = 0.0
-    slip_total: float = 0.0
+    #: The largest peak |slip| of any one grip [rad] (each grip is judged on its own).
+    slip_worst: float = 0.0
     phase_time: dict[str, float] = field(default_factory=dict)
     phase_wall: dict[str, float] = field(default_factory=dict)
     phase_steps: dict[str, int] = field(default_factory=dict)
@@ -292,6 +300,8 @@ class Runner:
         Per step only the raw states are kept (a list append); speeds, torques and positions
         are folded into the peaks and the joint range per block of steps (``_reduce``).
         """
+        if self.grip is not None and self._k % PAD_REFRESH_EVERY == 0:
+            self.refresh_pad_contacts()
         t0 = time.perf_counter()
         self.world.step()
         self._physics += time.perf_counter() - t0
@@ -334,9 +344,11 @@ class Runner:
         rotate together, so while the gripped part turns, old points keep normals that are up
         to the turned angle stale; on release such a point holds a pad shut (seen: 190 N on a
         pad that was commanded open, dragging the arm). Toggling the pair's collision filter
-        and re-running collision detection leaves only fresh points. Done before opening
-        only: refreshing while gripping leaves a one-point manifold for a step, and a box tab
-        held by form then jumps by degrees (seen on the faucet).
+        and re-running collision detection leaves only fresh points. Done before opening and,
+        while gripping, every ``PAD_REFRESH_EVERY`` steps (:meth:`step`): a refresh leaves a
+        one-point manifold for a step, which rebuilds within a few steps; refreshing at every
+        step once made the faucet's box tab, held by form, jump by degrees, every 8 steps it
+        turns within 0.1 deg of its target (faucet_to_stop, seeds 1-2).
         """
         w = self.world
         for value in (0, 1):
@@ -355,7 +367,7 @@ class Runner:
         assert self.grip is not None
         self._update_slip()
         peak = self.grip.peak_abs_slip
-        self.slip_total += peak
+        self.slip_worst = max(self.slip_worst, peak)
         self.grip = None
         return peak
 

@@ -80,3 +80,16 @@ def test_retime_bounds_the_acceleration_of_a_path_that_starts_with_a_jerk() -> N
     assert np.max(peak_speed(path.t, path.q) / limits) < 0.8
     assert path.duration > speed_only.duration
     np.testing.assert_array_equal(path.q, q)
+
+
+def test_slow_only_keeps_a_path_that_fits_and_slows_one_that_does_not() -> None:
+    """The axis moves are timed by their own TCP-speed rule and only ever slowed down."""
+    limits = np.radians([98, 98, 100, 130, 140, 180, 180])
+    t = np.linspace(0.0, 2.0, 60)
+    slow = np.outer(min_jerk(t / 2.0), np.full(7, 0.2))  # peak 0.19 rad/s: fits
+    kept = retime(t, slow, limits, 0.8, slow_only=True)
+    np.testing.assert_array_equal(kept.t, t)
+    fast = np.outer(min_jerk(t / 2.0), np.full(7, 3.0))  # peak 2.8 rad/s > 0.8 x A1's 1.71
+    slowed = retime(t, fast, limits, 0.8, slow_only=True)
+    assert slowed.duration > 2.0
+    assert np.all(peak_speed(slowed.t, slowed.q) <= 0.8 * limits * (1 + 1e-9))
