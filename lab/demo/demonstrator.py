@@ -250,12 +250,27 @@ def _plan(
 
 
 def _plan_approach(kin: _Kinematics, ik: IKSolver, sc: Scenario) -> _Nominal:
+    """The approach's nominal path from the IK start posture, or, when that path leaves the
+    joint limits, from the best of the start's other branches (shoulder, elbow, wrist flips).
+
+    A target near A1's ±170 deg seam (the shipped bolts sit at about 187 deg azimuth) reached
+    forwards from the start needs A1 past its limit once the fixture tilts the pre-grasp
+    further round (bolt_m20_tilted tilted 25 deg about x, about -y or between: 2-9 deg past);
+    from another branch it fits. A human would stand on the other side.
+    """
     route = _approach_route(sc)
     P0, Q0 = route.pose(np.array([0.0]))
     start = ik.solve(P0[0], Q0[0])
     mid = 0.5 * (kin.lower + kin.upper)
     grad = _limit_gradient(kin.lower, kin.upper, mid, np.ones(7))
     q, margin, err = _plan(kin, route, start.q, grad, 0.02, sc)
+    if margin < 0.0 or err > 1e-4:
+        for branch in _branch_variants(start.q, kin.lower, kin.upper):
+            if np.allclose(branch, start.q, atol=1e-6):
+                continue
+            q_b, margin_b, err_b = _plan(kin, route, branch, grad, 0.02, sc)
+            if err_b <= 1e-4 and (margin_b > margin or err > 1e-4):
+                q, margin, err = q_b, margin_b, err_b
     _check_plan(sc, "approach", margin, err)
     return _Nominal(route, np.linspace(0.0, 1.0, NOMINAL_POINTS), q)
 

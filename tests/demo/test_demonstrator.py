@@ -16,6 +16,7 @@ from lab.demo.demonstrator import (
     DemonstrationError,
     _grip_shifts,
     _Kinematics,
+    _plan_approach,
     _plan_twist,
     _plan_twist_at,
     demonstrate,
@@ -271,6 +272,24 @@ def test_the_teacher_grips_at_a_symmetric_equivalent_that_fits() -> None:
         with pytest.raises(DemonstrationError):
             _plan_twist_at(kin, ik, sc60, 0.0)
         nominal = _plan_twist(kin, ik, sc60)
+        assert np.min(kin.margin(nominal.q)) >= 0.0
+    finally:
+        ik.close()
+
+
+@pytest.mark.parametrize("rpy", [(25.0, 0.0, 0.0), (17.678, -17.678, 0.0), (0.0, -25.0, 0.0)])
+def test_a_fixture_tilted_round_past_a1s_seam_is_approached_from_the_other_branch(rpy) -> None:
+    """bolt_m20_tilted tilted 25 deg (about x, about -y, or between): reached forwards from the
+    IK start posture, the pre-grasp needs A1 2-9 deg past its 170 deg; the teacher approaches
+    from another branch (the flipped shoulder) and every joint stays inside its limits."""
+    sc = load_scenario(SCENARIO_DIR / "bolt_m20_tilted.yaml")
+    data = sc.model_dump()
+    data["object"]["pose"]["rpy_deg"] = list(rpy)
+    tilted = Scenario.model_validate(data)
+    ik = IKSolver()
+    try:
+        kin = _Kinematics(ik)
+        nominal = _plan_approach(kin, ik, tilted)
         assert np.min(kin.margin(nominal.q)) >= 0.0
     finally:
         ik.close()
