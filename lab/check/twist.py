@@ -364,10 +364,46 @@ def plan_twist(
     per_stroke = 1
     if allow_regrasp and abs(total) / strokes > capacity:
         per_stroke = math.ceil(abs(total) / strokes / capacity - 1e-9)
-    n = strokes * per_stroke
-    seg_turn = total / n
     base_psi = math.radians(scenario.nominal_grasp_yaw_deg) + object_angle
-    psi, room = _grip_yaw(kin, base_psi, sym, seg_turn, lo7, hi7)
+    a7 = _A7Range(lo7, hi7, float(ik.robot.upper[6]), margin)
+    grips = strokes * per_stroke
+    segments, a7_reasons, choice = _split(scenario, kin, profile, grips, base_psi, a7)
+    if a7_reasons and allow_regrasp:
+        # A turn within A7's range may still not fit one grip: the grip's symmetric steps
+        # (hex: 60 deg) can leave the stroke's ends up to half a step off centre. One more
+        # grip per stroke then fits (a fixture tilted 30 deg: 300 deg needed A7 at 174.5 deg).
+        more = _split(scenario, kin, profile, grips + strokes, base_psi, a7)
+        if not more[1]:
+            segments, a7_reasons, choice = more
+    reasons.extend(a7_reasons)
+    return SegmentPlan(not reasons, tuple(reasons), tuple(segments), sym, choice), kin
+
+
+@dataclass(frozen=True)
+class _A7Range:
+    """A7's usable range ``[lo, hi]`` rad, its data-sheet limit and the margin (for reasons)."""
+
+    lo: float
+    hi: float
+    upper: float
+    margin: float
+
+
+def _split(
+    scenario: Scenario,
+    kin: AxisKinematics,
+    profile: TwistProfile,
+    n: int,
+    base_psi: float,
+    a7: _A7Range,
+) -> tuple[list[Segment], list[str], GraspYawChoice]:
+    """The turn in ``n`` equal grips from the symmetric equivalent of ``base_psi`` rad that
+    centres the first in A7's range: the segments, why A7 cannot follow them (empty: it can)
+    and the grasp yaw chosen."""
+    sym, total = object_model(scenario).symmetry_rad, profile.total
+    object_angle = base_psi - math.radians(scenario.nominal_grasp_yaw_deg)
+    seg_turn = total / n
+    psi, room = _grip_yaw(kin, base_psi, sym, seg_turn, a7.lo, a7.hi)
     choice = GraspYawChoice(
         stated_deg=scenario.task.grasp_yaw_deg,
         used_deg=_wrap_deg(math.degrees(psi - object_angle)),
@@ -377,19 +413,20 @@ def plan_twist(
     bounds = [i * seg_turn for i in range(n + 1)]
     times = _split_times(profile, bounds)
     segments: list[Segment] = []
+    reasons: list[str] = []
     for i in range(n):
         turn = bounds[i + 1] - bounds[i]
         label = f"twist segment {i + 1}/{n}" if n > 1 else "one-shot twist"
         for q7 in (kin.q7(psi), kin.q7(psi + turn)):
-            if q7 < lo7 or q7 > hi7:
-                lim = hi7 if q7 > hi7 else lo7
-                reasons.append(_a7_reason(label, q7, lim, ik.robot.upper[6], margin, n))
+            if q7 < a7.lo or q7 > a7.hi:
+                lim = a7.hi if q7 > a7.hi else a7.lo
+                reasons.append(_a7_reason(label, q7, lim, a7.upper, a7.margin, n))
         back = 0.0
         if i < n - 1:
             back = turn if sym == 0 else sym * round(turn / sym)
         segments.append(Segment(times[i], times[i + 1], bounds[i], bounds[i + 1], psi, back))
         psi = psi + turn - back
-    return SegmentPlan(not reasons, tuple(reasons), tuple(segments), sym, choice), kin
+    return segments, reasons, choice
 
 
 @dataclass(frozen=True)
