@@ -29,6 +29,15 @@ from lab.sim.world import World
 #: feed-forward path to ~0.02° at data-sheet speeds without ringing against contacts.
 ARM_POSITION_GAIN = 0.3
 ARM_VELOCITY_GAIN = 1.0
+#: Position gain while the gripped part turns. The part is held on its axis by the thread's
+#: stiff motors and the arm by its own: with 0.3, a few µm between the arm's target and the
+#: thread's (the advance predicted from the commanded turn, the part's response a step late)
+#: asks for a correcting speed of the order of the advance itself, the two motors fight
+#: through the pads, and A4 or A6 saturate (a fixture tilted 25 deg towards the robot: A4 at
+#: its 110 Nm, A6 39 Nm; bolt_m20_tilted seed 20: A6 23 Nm). The velocity feed-forward
+#: carries the motion; 0.01 still pulls a drift back within about 0.4 s, and the peaks are
+#: A4 28 Nm, A6 3-4 Nm, the slip under 0.1 deg.
+TWIST_POSITION_GAIN = 0.01
 #: While the pads hold the part, their contact manifolds are rebuilt every this many steps
 #: (:meth:`Runner.refresh_pad_contacts`). Bullet keeps a cached contact point's world normal
 #: while pad and part turn together, so over a twist the normals go stale by up to the turned
@@ -200,6 +209,8 @@ class Runner:
                 self.world.set_solver_iterations(solver_iterations)
             self.solver_iterations[phase] = solver_iterations
         self._arm_cmd = (None, None)  # each phase sends its first arm command (bench replay)
+        gain = TWIST_POSITION_GAIN if phase == "twist" else ARM_POSITION_GAIN
+        self.kp = [gain] * 7
         self.phase = phase
         self._phase_t0 = self.t
         self._phase_w0 = time.perf_counter()
