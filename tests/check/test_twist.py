@@ -227,3 +227,24 @@ def test_the_grasp_yaw_is_the_equivalent_with_the_most_a7_room(
         best = max(best, min(a - lo, hi - b))
     assert math.radians(choice.a7_room_deg) == pytest.approx(best, abs=1e-9)
     assert "most room" in choice.reason
+
+
+def test_a_turn_one_grip_cannot_centre_gets_one_more_grip(ik: IKSolver) -> None:
+    """300 deg fits A7's 346 deg usable range, but the hex's 60 deg steps can leave the
+    stroke's ends up to 30 deg off centre, past the 23 deg of room: where the approach leaves
+    A7 so that one grip does not fit, the plan takes a regrasp instead of being rejected."""
+    sc = scenario("bolt_m20_nylon")
+    q_pre = q_pregrasp(sc, ik)
+    profile = _profile(sc)
+    one_grip_fails = 0
+    for delta in np.radians(np.arange(0.0, 60.0, 10.0)):
+        q = q_pre.copy()
+        q[6] += delta
+        strict, _ = plan_twist(sc, ik, profile, q, allow_regrasp=False)
+        if not all("A7 would need" in r for r in strict.reasons):
+            continue  # the other joints' self-motion left their range: not this question
+        res, _ = plan_twist(sc, ik, profile, q)
+        assert res.feasible, res.reasons
+        assert res.regrasps == (0 if strict.feasible else 1)
+        one_grip_fails += not strict.feasible
+    assert one_grip_fails > 0
