@@ -29,22 +29,6 @@ from lab.sim.world import World
 #: feed-forward path to ~0.02° at data-sheet speeds without ringing against contacts.
 ARM_POSITION_GAIN = 0.3
 ARM_VELOCITY_GAIN = 1.0
-#: Position gain while the gripped part turns. The part is held on its axis by the thread's
-#: stiff motors and the arm by its own: with 0.3, a few µm between the arm's target and the
-#: thread's (the advance predicted from the commanded turn, the part's response a step late)
-#: asks for a correcting speed of the order of the advance itself, the two motors fight
-#: through the pads, and A4 or A6 saturate (a fixture tilted 25 deg towards the robot: A4 at
-#: its 110 Nm, A6 39 Nm; bolt_m20_tilted seed 20: A6 23 Nm). The velocity feed-forward
-#: carries the motion; 0.01 still pulls a drift back within about 0.4 s, and the peaks are
-#: A4 28 Nm, A6 3-4 Nm, the slip under 0.1 deg.
-TWIST_POSITION_GAIN = 0.01
-#: While the pads hold the part, their contact manifolds are rebuilt every this many steps
-#: (:meth:`Runner.refresh_pad_contacts`). Bullet keeps a cached contact point's world normal
-#: while pad and part turn together, so over a twist the normals go stale by up to the turned
-#: angle and push the part sideways against its thread bearing and the stiff arm: A6 saturated
-#: at its 40 Nm mid-twist (bolt_m20_tilted, seed 20: pad-part side force 160 N). Rebuilt every
-#: 8 steps (33 ms) its peak is 23 Nm, every step 22.7 Nm, and the slip halves.
-PAD_REFRESH_EVERY = 8
 #: Clearance queries look this far [m]; farther counts as this value.
 CLEARANCE_RANGE_M = 0.5
 #: Joint states buffered before they are folded into the peaks.
@@ -209,8 +193,6 @@ class Runner:
                 self.world.set_solver_iterations(solver_iterations)
             self.solver_iterations[phase] = solver_iterations
         self._arm_cmd = (None, None)  # each phase sends its first arm command (bench replay)
-        gain = TWIST_POSITION_GAIN if phase == "twist" else ARM_POSITION_GAIN
-        self.kp = [gain] * 7
         self.phase = phase
         self._phase_t0 = self.t
         self._phase_w0 = time.perf_counter()
@@ -311,8 +293,6 @@ class Runner:
         Per step only the raw states are kept (a list append); speeds, torques and positions
         are folded into the peaks and the joint range per block of steps (``_reduce``).
         """
-        if self.grip is not None and self._k % PAD_REFRESH_EVERY == 0:
-            self.refresh_pad_contacts()
         t0 = time.perf_counter()
         self.world.step()
         self._physics += time.perf_counter() - t0
@@ -355,11 +335,9 @@ class Runner:
         rotate together, so while the gripped part turns, old points keep normals that are up
         to the turned angle stale; on release such a point holds a pad shut (seen: 190 N on a
         pad that was commanded open, dragging the arm). Toggling the pair's collision filter
-        and re-running collision detection leaves only fresh points. Done before opening and,
-        while gripping, every ``PAD_REFRESH_EVERY`` steps (:meth:`step`): a refresh leaves a
-        one-point manifold for a step, which rebuilds within a few steps; refreshing at every
-        step once made the faucet's box tab, held by form, jump by degrees, every 8 steps it
-        turns within 0.1 deg of its target (faucet_to_stop, seeds 1-2).
+        and re-running collision detection leaves only fresh points. Done before opening
+        only: refreshing while gripping leaves a one-point manifold for a step, and a box tab
+        held by form then jumps by degrees (seen on the faucet).
         """
         w = self.world
         for value in (0, 1):
