@@ -80,7 +80,8 @@ class Runner:
     coupling_error: float = 0.0
     end_stop: bool = False
     max_abs_angle: float = 0.0
-    slip_total: float = 0.0
+    #: The largest peak |slip| of any one grip [rad] (each grip is judged on its own).
+    slip_worst: float = 0.0
     phase_time: dict[str, float] = field(default_factory=dict)
     phase_wall: dict[str, float] = field(default_factory=dict)
     phase_steps: dict[str, int] = field(default_factory=dict)
@@ -355,7 +356,7 @@ class Runner:
         assert self.grip is not None
         self._update_slip()
         peak = self.grip.peak_abs_slip
-        self.slip_total += peak
+        self.slip_worst = max(self.slip_worst, peak)
         self.grip = None
         return peak
 

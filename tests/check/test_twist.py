@@ -263,3 +263,24 @@ def test_pinned_ik_takes_clamped_steps_and_keeps_the_seeds_turn():
     T[:3, 3] = [1.0 + 2.0 * np.pi, 0.0, 0.0]
     q, _ = _pinned_ik(_LinearArm(), T, seed)
     assert abs(q[0] - seed[0]) <= np.pi
+
+
+def test_a_turn_one_grip_cannot_centre_gets_one_more_grip(ik: IKSolver) -> None:
+    """300 deg fits A7's 346 deg usable range, but the hex's 60 deg steps can leave the
+    stroke's ends up to 30 deg off centre, past the 23 deg of room: where the approach leaves
+    A7 so that one grip does not fit, the plan takes a regrasp instead of being rejected."""
+    sc = scenario("bolt_m20_nylon")
+    q_pre = q_pregrasp(sc, ik)
+    profile = _profile(sc)
+    one_grip_fails = 0
+    for delta in np.radians(np.arange(0.0, 60.0, 10.0)):
+        q = q_pre.copy()
+        q[6] += delta
+        strict, _ = plan_twist(sc, ik, profile, q, allow_regrasp=False)
+        if not all("A7 would need" in r for r in strict.reasons):
+            continue  # the other joints' self-motion left their range: not this question
+        res, _ = plan_twist(sc, ik, profile, q)
+        assert res.feasible, res.reasons
+        assert res.regrasps == (0 if strict.feasible else 1)
+        one_grip_fails += not strict.feasible
+    assert one_grip_fails > 0
