@@ -7,3 +7,12 @@ Quaternions are ``xyzw`` (PyBullet and SciPy order) everywhere. Poses as 4x4 mat
 """
 
 __version__ = "0.1.0"
+
+import os as _os
+
+# One BLAS/OpenMP thread unless the caller chose otherwise: a reduction split over another
+# number of threads rounds differently, and contact physics amplifies the last bits into
+# visible figures, so `lab run X` and `lab run X --jobs 2` would give different reports. Set
+# before numpy is first imported (the lab's modules import it after this package).
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    _os.environ.setdefault(_var, "1")
