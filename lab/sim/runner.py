@@ -29,6 +29,14 @@ from lab.sim.world import World
 #: feed-forward path to ~0.02° at data-sheet speeds without ringing against contacts.
 ARM_POSITION_GAIN = 0.3
 ARM_VELOCITY_GAIN = 1.0
+#: Position gains of A1..A6 while the gripped part turns (A7, which turns it, keeps
+#: ``ARM_POSITION_GAIN``). The part is held on its axis by the thread's stiff joints and the
+#: arm by its own motors: with 0.3 on every joint, a few µm between the arm's target and the
+#: part's real axis ask for correcting speeds of the order of the advance itself, the two fight
+#: through the pads and A6 (or A4 on a tilted fixture) saturates. A compliant arm around a
+#: stiff turning joint is how a torque-sensing arm screws in impedance mode: the velocity
+#: feed-forward carries the motion and 0.01 still pulls a drift back within about 0.4 s.
+TWIST_COMPLIANT_GAIN = 0.01
 #: Clearance queries look this far [m]; farther counts as this value.
 CLEARANCE_RANGE_M = 0.5
 #: Joint states buffered before they are folded into the peaks.
@@ -193,6 +201,8 @@ class Runner:
                 self.world.set_solver_iterations(solver_iterations)
             self.solver_iterations[phase] = solver_iterations
         self._arm_cmd = (None, None)  # each phase sends its first arm command (bench replay)
+        twist = phase == "twist"
+        self.kp = [TWIST_COMPLIANT_GAIN if twist else ARM_POSITION_GAIN] * 6 + [ARM_POSITION_GAIN]
         self.phase = phase
         self._phase_t0 = self.t
         self._phase_w0 = time.perf_counter()
