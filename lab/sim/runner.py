@@ -34,9 +34,12 @@ ARM_VELOCITY_GAIN = 1.0
 #: arm by its own motors: with 0.3 on every joint, a few µm between the arm's target and the
 #: part's real axis ask for correcting speeds of the order of the advance itself, the two fight
 #: through the pads and A6 (or A4 on a tilted fixture) saturates. A compliant arm around a
-#: stiff turning joint is how a torque-sensing arm screws in impedance mode: the velocity
-#: feed-forward carries the motion and 0.01 still pulls a drift back within about 0.4 s.
-TWIST_COMPLIANT_GAIN = 0.01
+#: stiff turning joint is how a torque-sensing arm screws in impedance mode; the velocity
+#: feed-forward carries the motion. Measured over seeds 1-10 of the 720 deg M24, the tilted
+#: M20, the steel M24 and the cap: 0.01 and 0.03 let the pads creep past the 2 deg allowance
+#: on the 720 deg bolt (2.3 deg), 0.1 passes all 40 with A6 at most 25 N m (40 = saturated at
+#: 0.3 on the tilted M20).
+TWIST_COMPLIANT_GAIN = 0.1
 #: Clearance queries look this far [m]; farther counts as this value.
 CLEARANCE_RANGE_M = 0.5
 #: Joint states buffered before they are folded into the peaks.
