@@ -46,6 +46,7 @@ from lab.learn import (
     transfer_rigid,
 )
 from lab.learn.demos import approach_demo, tool_column_obstacles
+from lab.models.robot import robot_description
 from lab.rng import run_rngs
 from lab.scenario import Scenario
 from lab.sim.client import PhysicsError, physics_client
@@ -287,12 +288,27 @@ def _reachability(scenario: Scenario, ik: IKSolver) -> Reachability:
             ok, res.position_error_m, res.orientation_error_rad, res.within_limits, res.q
         )
         if not ok:
-            failures.append(
-                f"IK: {name} pose not reachable (residual {res.position_error_m * 1e3:.3f} mm, "
-                f"{np.degrees(res.orientation_error_rad):.3f} deg, "
-                f"within limits {res.within_limits})"
-            )
+            failures.append(_unreachable(name, res))
     return Reachability(poses, tuple(failures))
+
+
+def _unreachable(name: str, res: Any) -> str:
+    """Why a pose is not reachable, in words: the residual, and the joints IK had to put past
+    their limits (a pose reached exactly but only out of range says which joint stops it)."""
+    text = (
+        f"IK: {name} pose not reachable (residual {res.position_error_m * 1e3:.3f} mm, "
+        f"{np.degrees(res.orientation_error_rad):.3f} deg"
+    )
+    if res.within_limits:
+        return text + ")"
+    robot = robot_description()
+    q = np.asarray(res.q, dtype=float)
+    past = [
+        f"{axis} {np.degrees(v):.1f} deg outside [{np.degrees(lo):.1f}, {np.degrees(hi):.1f}]"
+        for axis, v, lo, hi in zip(robot.axis_names, q, robot.lower, robot.upper, strict=True)
+        if not lo <= v <= hi
+    ]
+    return text + (f"; {', '.join(past)})" if past else "; outside the joint limits)")
 
 
 def _check(results: RunResults, world: World | None, ik: IKSolver) -> Checked:

@@ -282,3 +282,20 @@ def test_the_twist_channel_is_the_turning_axis(faucet_skill: pl.PreparedSkill) -
     mean = faucet_skill.twist.mean
     turned = np.abs(mean[-1, 3:6] - mean[0, 3:6])
     assert turned[faucet_skill.twist_channel - 3] == turned.max() > np.radians(45)
+
+
+def test_an_unreachable_pose_names_the_joints_past_their_limits() -> None:
+    from types import SimpleNamespace
+
+    from lab.models.robot import robot_description
+    from lab.pipeline import _unreachable
+
+    q = np.zeros(7)
+    q[3] = robot_description().upper[3] + 0.1
+    res = SimpleNamespace(position_error_m=0.0, orientation_error_rad=0.0, within_limits=False, q=q)
+    text = _unreachable("pregrasp", res)
+    assert text.startswith("IK: pregrasp pose not reachable (residual 0.000 mm")
+    assert "A4 " in text and "outside [" in text and "A1" not in text
+    res.within_limits = True
+    res.position_error_m = 0.003
+    assert _unreachable("grasp", res).endswith("3.000 mm, 0.000 deg)")
