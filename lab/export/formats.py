@@ -214,13 +214,18 @@ def write_trajectory(traj: Trajectory, out: Path, fmt: str) -> list[Path]:
 # -- reading ------------------------------------------------------------------------------------
 
 
-def _load_json(path: Path, what: str) -> Any:
+def _read_text(path: Path) -> str:
+    """The file's UTF-8 text; a missing or unreadable file is a one-line error naming it."""
     try:
-        text = path.read_text(encoding="utf-8")
+        return path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise TrajectoryFileError(path, "", "no such file") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise TrajectoryFileError(path, "", f"cannot be read ({exc})") from None
+
+
+def _load_json(path: Path, what: str) -> Any:
+    text = _read_text(path)
     try:
         return json.loads(text)
     except json.JSONDecodeError as exc:
@@ -364,12 +369,7 @@ def _read_ros2(path: Path) -> Trajectory:
 
 
 def _read_csv(path: Path) -> Trajectory:
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise TrajectoryFileError(path, "", "no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise TrajectoryFileError(path, "", f"cannot be read ({exc})") from None
+    text = _read_text(path)
     lines = text.splitlines()
     if not lines or not lines[0].startswith(f"# {SCHEMA} "):
         raise TrajectoryFileError(path, "line 1", f"expected the header '# {SCHEMA} scenario=...'")
