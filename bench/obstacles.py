@@ -82,9 +82,15 @@ def random_obstacle(sc: Scenario, index: int, offset_m: float) -> dict[str, Any]
 
 
 def variant(sc: Scenario, obstacle: dict[str, Any]) -> Scenario:
-    """``sc`` with ``obstacle`` added, re-validated (a placement the schema refuses raises)."""
+    """``sc`` with ``obstacle`` added, re-validated (a placement the schema refuses raises).
+
+    The file's ``expect.regrasps`` is dropped: it states how many grips the shipped placement
+    needs, and a detour may end in a wrist posture where the same turn needs one more grip (a
+    legitimate plan, judged by every other expectation). Each row reports its regrasps.
+    """
     data = sc.model_dump(mode="json")
     data["obstacles"] = [*data.get("obstacles", []), obstacle]
+    data["expect"]["regrasps"] = None
     data["name"] = f"{sc.name}__{obstacle['name']}"
     return Scenario.model_validate(data)
 
@@ -122,6 +128,7 @@ def _run(task: tuple[str, int, float]) -> dict[str, Any]:
             (c.get("planner", {}).get("detour") for c in cands if c.get("selected")), None
         ),
         executed_min_clearance_m=clearance,
+        regrasps=(rep.get("twist") or {}).get("regrasps"),
         feasible=[c["method"] for c in cands if c.get("feasible")],
         candidate_reasons={
             c["method"]: c.get("reasons", []) for c in cands if not c.get("feasible")
@@ -161,6 +168,7 @@ def main() -> None:
         ),
         "selected": dict(Counter(str(r.get("selected")) for r in rows)),
         "selected_detour": dict(Counter(str(r.get("selected_detour")) for r in rows)),
+        "passes_with_a_regrasp": sum(1 for r in passed if r.get("regrasps")),
         "per_scenario": {k: {**v, "selected": dict(v["selected"])} for k, v in per.items()},
         "wall_s": round(time.perf_counter() - t0, 1),
         "failures": [r for r in rows if not r["passed"]],
