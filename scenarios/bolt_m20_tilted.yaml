@@ -2,7 +2,7 @@
 # tilted axis and advance along it. The object frame is tilted with the fixture (rpy_deg).
 name: bolt_m20_tilted
 description: M20x2.5 nylon hex bolt on a fixture tilted 15 deg, 300 deg
-seed: 1                            # seed 20 saturates A6 mid-twist (the open A6-torque problem)
+seed: 1
 
 object:
   kind: bolt
