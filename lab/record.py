@@ -1254,6 +1254,9 @@ def _on_sim_time(results: RunResults, report: dict[str, Any]) -> dict[str, Any]:
             ]
         rows.append({**c, "reasons": reasons})
     out["approach"]["candidates"] = rows
+    # The run's failures quote candidates' reasons together (a refused plan); there no one
+    # candidate's timing applies, so their times are named as plan times.
+    out["failures"] = [_PLAN_TIME.sub(r"at plan time \1 s", f) for f in report.get("failures", [])]
     return out
 
 

@@ -81,3 +81,15 @@ def test_the_shipped_obstacle_scenarios_are_bolts_with_an_obstacle_on_the_route(
         p0, pg = sc.T_base_start()[:3, 3], sc.T_base_pregrasp()[:3, 3]
         mid = 0.5 * (p0 + pg)
         assert sum((a - b) ** 2 for a, b in zip(o.position_m, mid, strict=True)) ** 0.5 < 0.05
+
+
+def test_the_shipped_blocked_route_is_refused_with_a_reason_per_candidate(scenario_runs) -> None:
+    """``bolt_m20_steel_hooded``: a rotated box-like hood holds the pre-grasp pose itself."""
+    sc = load_scenario(SCENARIO_DIR / "bolt_m20_steel_hooded.yaml")
+    (hood,) = sc.obstacles
+    assert sc.expect.passed is False and min(hood.exponents) > 1 and hood.rpy_deg[2] % 90 != 0
+    r = scenario_runs.report(sc.name)
+    assert r["passed"] is False and r["approach"]["selected"] is None
+    assert all(not c["feasible"] and c["reasons"] for c in r["approach"]["candidates"])
+    assert any(f.startswith("no feasible approach candidate") for f in r["failures"])
+    assert r["stages"]["execute"]["ran"] is False

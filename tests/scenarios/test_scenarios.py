@@ -44,8 +44,13 @@ def test_report_file_is_complete(case) -> None:
 
 
 def test_every_stage_ran(case) -> None:
-    _, r = case
+    """Every stage runs, except the physics of a scenario whose plan must be refused (a blocked
+    route): then only ``execute`` is left out, with the refusal as its reason."""
+    sc, r = case
     not_run = {k: v.get("reason") for k, v in r["stages"].items() if not v["ran"]}
+    if sc.expect.passed is False and r["approach"]["selected"] is None:
+        assert not_run == {"execute": "not executed: no feasible approach candidate"}
+        return
     assert not not_run
 
 
