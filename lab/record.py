@@ -980,10 +980,19 @@ def _log_profile(rec: rr.RecordingStream, p: Profile) -> None:
     g = np.asarray(p.gmr, dtype=float)
     s2 = 2.0 * np.asarray(p.gmr_sigma_deg if p.gmr_sigma_deg is not None else np.zeros(len(g)))
     width = 0.5 * ax.width / max(1, len(g) - 1)
+    _log_gmr(rec, base, ax, g, s2, width)
+
+    _log_deviation(rec, p, g, s2, width)
+
+
+def _log_gmr(
+    rec: rr.RecordingStream, base: str, ax: _Axes2D, mean: np.ndarray, s2: np.ndarray, width: float
+) -> None:
+    """The GMR mean (progress, angle) rows with its ±``s2`` band filled around it."""
     rec.log(
         f"{base}/gmr_band",
         rr.LineStrips2D(
-            _band_strips(ax, g[:, 0], g[:, 1] - s2, g[:, 1] + s2),
+            _band_strips(ax, mean[:, 0], mean[:, 1] - s2, mean[:, 1] + s2),
             colors=GMR_BAND_COLOR,
             radii=width,
             draw_order=_Z_BAND,
@@ -992,11 +1001,9 @@ def _log_profile(rec: rr.RecordingStream, p: Profile) -> None:
     )
     rec.log(
         f"{base}/gmr",
-        rr.LineStrips2D([ax.map(g)], colors=GMR_COLOR, radii=0.4, draw_order=_Z_MEAN),
+        rr.LineStrips2D([ax.map(mean)], colors=GMR_COLOR, radii=0.4, draw_order=_Z_MEAN),
         static=True,
     )
-
-    _log_deviation(rec, p, g, s2, width)
 
 
 def _log_deviation(
@@ -1013,26 +1020,7 @@ def _log_deviation(
     m = 1.1 * m if m > 0 else 1.0
     ax = _Axes2D(0.0, 100.0, -m, m)
     _log_axes(rec, base, ax, "progress [%]", "angle − GMR mean [deg]")
-    rec.log(
-        f"{base}/gmr_band",
-        rr.LineStrips2D(
-            _band_strips(ax, g[:, 0], -s2, s2),
-            colors=GMR_BAND_COLOR,
-            radii=width,
-            draw_order=_Z_BAND,
-        ),
-        static=True,
-    )
-    rec.log(
-        f"{base}/gmr",
-        rr.LineStrips2D(
-            [ax.map(np.column_stack([g[:, 0], 0 * g[:, 0]]))],
-            colors=GMR_COLOR,
-            radii=0.4,
-            draw_order=_Z_MEAN,
-        ),
-        static=True,
-    )
+    _log_gmr(rec, base, ax, np.column_stack([g[:, 0], 0 * g[:, 0]]), s2, width)
     if dev:
         rec.log(
             f"{base}/aligned",
