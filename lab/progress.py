@@ -10,7 +10,7 @@ from __future__ import annotations
 import sys
 import time
 from types import TracebackType
-from typing import TextIO
+from typing import Self, TextIO
 
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
@@ -18,31 +18,15 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from lab.report import STAGES
 
 
-class RunProgress:
-    """Receives ``(scenario, stage, event)`` from the pipeline (directly or via a queue)."""
+class LiveBar:
+    """A rich live display on a terminal, nothing otherwise: the context-manager half shared by
+    the run and campaign progress reporters (``_bar`` is set by the subclass when live)."""
 
-    def __init__(self, scenarios: list[str], stream: TextIO | None = None) -> None:
-        self.stream = stream if stream is not None else sys.stderr
-        self.live = self.stream.isatty()
-        self._t0: dict[tuple[str, str], float] = {}
-        self._progress: Progress | None = None
-        self._tasks: dict[str, int] = {}
-        if self.live:
-            self._progress = Progress(
-                TextColumn("{task.fields[name]:<18}"),
-                BarColumn(),
-                TextColumn("{task.description}"),
-                TimeElapsedColumn(),
-                console=Console(file=self.stream),
-            )
-            for name in scenarios:
-                self._tasks[name] = self._progress.add_task(
-                    "waiting", total=len(STAGES), name=name, start=False
-                )
+    _bar: Progress | None = None
 
-    def __enter__(self) -> RunProgress:
-        if self._progress is not None:
-            self._progress.start()
+    def __enter__(self) -> Self:
+        if self._bar is not None:
+            self._bar.start()
         return self
 
     def __exit__(
@@ -51,25 +35,47 @@ class RunProgress:
         exc: BaseException | None,
         tb: TracebackType | None,
     ) -> None:
-        if self._progress is not None:
-            self._progress.stop()
+        if self._bar is not None:
+            self._bar.stop()
+
+
+class RunProgress(LiveBar):
+    """Receives ``(scenario, stage, event)`` from the pipeline (directly or via a queue)."""
+
+    def __init__(self, scenarios: list[str], stream: TextIO | None = None) -> None:
+        self.stream = stream if stream is not None else sys.stderr
+        self.live = self.stream.isatty()
+        self._t0: dict[tuple[str, str], float] = {}
+        self._tasks: dict[str, int] = {}
+        if self.live:
+            self._bar = Progress(
+                TextColumn("{task.fields[name]:<18}"),
+                BarColumn(),
+                TextColumn("{task.description}"),
+                TimeElapsedColumn(),
+                console=Console(file=self.stream),
+            )
+            for name in scenarios:
+                self._tasks[name] = self._bar.add_task(
+                    "waiting", total=len(STAGES), name=name, start=False
+                )
 
     def __call__(self, scenario: str, stage: str, event: str) -> None:
         key = (scenario, stage)
         if event == "start":
             self._t0[key] = time.perf_counter()
         took = time.perf_counter() - self._t0.get(key, time.perf_counter())
-        if self._progress is not None:
+        if self._bar is not None:
             task = self._tasks.get(scenario)
             if task is None:
                 return
-            self._progress.start_task(task)
+            self._bar.start_task(task)
             if event == "start":
-                self._progress.update(task, description=f"{stage} ...")
+                self._bar.update(task, description=f"{stage} ...")
             else:
-                self._progress.update(task, advance=1, description=f"{stage} {event}")
+                self._bar.update(task, advance=1, description=f"{stage} {event}")
             if stage == "record" or (stage == "verdict" and event != "start"):
-                self._progress.update(task, description="finished")
+                self._bar.update(task, description="finished")
             return
         if event != "start":
             print(f"[{scenario}] {stage} {event} ({took:.2f} s)", file=self.stream, flush=True)

@@ -7,23 +7,22 @@ stderr, because stdout carries the summary tables.
 from __future__ import annotations
 
 import sys
-from types import TracebackType
 from typing import TextIO
 
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from lab.campaign.engine import RunResult
+from lab.progress import LiveBar
 
 
-class CampaignProgress:
+class CampaignProgress(LiveBar):
     """Called with each finished run (``on_result`` of ``lab.campaign.engine.run_campaign``)."""
 
     def __init__(self, total: int, stream: TextIO | None = None) -> None:
         self.stream = stream if stream is not None else sys.stderr
         self.total = total
         self.done = self.passed = self.failed = 0
-        self._bar: Progress | None = None
         if self.stream.isatty():
             self._bar = Progress(
                 BarColumn(),
@@ -40,20 +39,6 @@ class CampaignProgress:
             f"done {self.done} · failed {self.failed} · remaining {self.total - self.done}"
             f" · success {self.passed}/{self.done} = {rate}"
         )
-
-    def __enter__(self) -> CampaignProgress:
-        if self._bar is not None:
-            self._bar.start()
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        if self._bar is not None:
-            self._bar.stop()
 
     def __call__(self, res: RunResult, index: int, total: int) -> None:
         self.done += 1
