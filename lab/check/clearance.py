@@ -46,7 +46,14 @@ TOL_M = 1e-3
 #: Self-collision margin between non-adjacent links (m); the capsules already pad the links.
 SELF_MARGIN_M = 0.0
 _REQ = fcl.DistanceRequest()
-_REQ_SIGNED = fcl.DistanceRequest(enable_signed_distance=True)
+#: Penetration depths come from FCL's own GJK/EPA, not libccd's: libccd's EPA throws a C++
+#: ``std::logic_error`` ("the origin is outside of the polytope") on some overlapping pairs
+#: (seen on two capsules of the arm), which the Python binding does not translate, so the
+#: whole process aborted. FCL's solver answers the same pairs (within 0.03 mm of the exact
+#: capsule depth on random overlaps, tested).
+_REQ_SIGNED = fcl.DistanceRequest(
+    enable_signed_distance=True, gjk_solver_type=fcl.GJKSolverType.GST_INDEP
+)
 
 
 def segment_distance(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray) -> np.ndarray:

@@ -78,3 +78,25 @@ def test_segment_distance_matches_brute_force(seed: int) -> None:
     d = segment_distance(p1, q1, p2, q2)
     assert np.all(d <= brute + 1e-12)  # a true minimum is never above a sampled one
     assert np.allclose(d, brute, atol=1e-4)  # sampling error of the reference
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_overlapping_capsules_give_their_exact_depth(seed: int) -> None:
+    """Penetration depth of two capsules is r1 + r2 minus their segments' distance; the
+    checker's signed query must give it, parallel (the degenerate case) or not."""
+    rng = np.random.default_rng(seed)
+    r1, l1, r2, l2 = 0.05, 0.2, 0.04, 0.15
+    for i in range(50):
+        R1 = Rotation.random(random_state=rng.integers(1 << 30)).as_matrix()
+        R2 = R1 if i % 2 else Rotation.random(random_state=rng.integers(1 << 30)).as_matrix()
+        p1 = rng.normal(scale=0.01, size=3)
+        p2 = p1 + R1[:, 2] * rng.uniform(-0.1, 0.1) + rng.normal(scale=0.02, size=3)
+        seg = segment_distance(
+            p1 - R1[:, 2] * l1 / 2,
+            p1 + R1[:, 2] * l1 / 2,
+            p2 - R2[:, 2] * l2 / 2,
+            p2 + R2[:, 2] * l2 / 2,
+        )
+        exact = float(seg) - r1 - r2
+        d = fcl_distance(_obj(fcl.Capsule(r1, l1), p1, R1), _obj(fcl.Capsule(r2, l2), p2, R2))
+        assert d == pytest.approx(exact, abs=1e-4), (i, d, exact)
