@@ -14,7 +14,9 @@ _reuse`` (the same loop, one prepared skill per scenario and seed), ``ray`` and 
 (Ray's daemons would be charged to it); Ray is then started once (its start-up is reported
 apart). This process and every Ray worker are warmed up by one unrecorded run first, so no
 mode pays first-call costs (imports, caches) another does not. Every mode must
-give the same reports (timings and ``demonstrations.reused`` aside). BLAS/OpenMP are pinned to
+give the same reports (timings, ``demonstrations.reused`` and ``approach.plan_reused`` aside).
+The reuse modes share what the engine shares: the skill of a scenario and seed, and its checked
+plan among runs whose worlds differ only in friction or grip force. BLAS/OpenMP are pinned to
 one thread before numpy is imported (threadpoolctl alone misses libraries loaded later).
 
 Figures per mode: wall time and runs/s (what the issue asks, but on a shared machine it moves
@@ -56,6 +58,7 @@ from lab.campaign.engine import (  # noqa: E402
     pin_threads,
     prepare,
     run_campaign,
+    shared_worlds,
 )
 from lab.campaign.plan import plan_runs  # noqa: E402
 from lab.campaign.skills import skill_key  # noqa: E402
@@ -163,17 +166,17 @@ def _sequential(runs, scenarios, record: str, reuse: bool) -> dict[str, Any]:
     before, t0 = _tree_cpu(), time.perf_counter()
     prepared: dict[str, Any] = {}
     prep_cpu = 0.0
-    counts: dict[str, int] = {}
-    for sc in scenarios:
-        counts[skill_key(sc)] = counts.get(skill_key(sc), 0) + 1
+    keys = [skill_key(sc) for sc in scenarios]
+    counts = {k: keys.count(k) for k in keys}
+    shared = {k for k, c in counts.items() if reuse and c >= 2}
+    worlds = shared_worlds(list(range(len(runs))), keys, scenarios, shared)
     reports = []
-    for run, sc in zip(runs, scenarios, strict=True):
-        k = skill_key(sc)
+    for run, sc, k in zip(runs, scenarios, keys, strict=True):
         p = None
-        if reuse and counts[k] >= 2:
+        if k in shared:
             if k not in prepared:
                 t = time.process_time()
-                prepared[k] = prepare(sc)
+                prepared[k] = prepare(sc, worlds.get(k, ()))
                 prep_cpu += time.process_time() - t
             p = prepared[k]
         report, _ = execute_run(run, sc, p, record)
@@ -184,6 +187,7 @@ def _sequential(runs, scenarios, record: str, reuse: bool) -> dict[str, Any]:
     return {
         **_figures(len(runs), wall, delta, 1),
         "skills_prepared": len(prepared),
+        "plans_prepared": sum(len(p.plans) for p in prepared.values()),
         "prepare_cpu_s": round(prep_cpu, 3),
         "runs_cpu_s": round(runs_cpu, 3),
         "overhead_cpu_s": round(sum(delta.values()) - runs_cpu - prep_cpu, 3),
@@ -209,6 +213,7 @@ def _ray(
         **_figures(len(runs), cr.wall_s, delta, workers),
         "workers": cr.workers,
         "skills_prepared": cr.skills_prepared,
+        "plans_prepared": cr.plans_prepared,
         "runs_cpu_s": round(runs_cpu, 3),
         "prepare_cpu_s": round(prepare_cpu_s, 3),
         "overhead_cpu_s": round(sum(delta.values()) - runs_cpu - prepare_cpu_s, 3),
@@ -249,6 +254,7 @@ def _strip(r: dict[str, Any]) -> dict[str, Any]:
     out["stages"] = {k: v for k, v in r["stages"].items() if k != "record"}
     out["provenance"] = {k: v for k, v in r["provenance"].items() if k != "versions"}
     out["demonstrations"] = {k: v for k, v in r["demonstrations"].items() if k != "reused"}
+    out["approach"] = {k: v for k, v in r["approach"].items() if k != "plan_reused"}
     return out
 
 

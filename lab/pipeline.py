@@ -24,8 +24,8 @@ from __future__ import annotations
 import contextlib
 import time
 import traceback
-from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -34,9 +34,10 @@ from scipy.spatial.transform import Rotation
 
 from lab import report as rep
 from lab.check import check_candidates, select_candidate
+from lab.check.twist import TwistPlan
 from lab.demo.data import DemoSet
 from lab.demo.demonstrator import DemonstrationError, demonstrate
-from lab.execution import ExecutionPlan, execute
+from lab.execution import ExecutionPlan, execute, twist_plan
 from lab.learn import (
     DMP,
     QuaternionDMP,
@@ -57,9 +58,11 @@ from lab.stage_results import (
     Plan,
     PlanningObstacle,
     PoseReach,
+    PreparedPlan,
     PreparedSkill,
     Reachability,
     RunResults,
+    plan_key,
     skill_key,
 )
 from lab.verdict import judge, judge_plan
@@ -75,6 +78,7 @@ __all__ = [
     "StageFailed",
     "StageMissing",
     "checked_plan",
+    "prepare_plans",
     "prepare_skill",
     "run_scenario",
 ]
@@ -339,15 +343,23 @@ def _execute(results: RunResults, world: World | None, ik: IKSolver) -> Any:
     if method is None:
         raise StageMissing("not executed: no feasible approach candidate")
     assert results.plan is not None and results.skill is not None  # checked implies both
-    ck = results.checked.checks[method]
-    plan = ExecutionPlan(
+    prepared = results.prepared_plan
+    plan = _execution_plan(results, None if prepared is None else prepared.twist)
+    return execute(results.scenario, world, plan, ik=ik)
+
+
+def _execution_plan(results: RunResults, twist: TwistPlan | None) -> ExecutionPlan:
+    """The selected candidate and the transferred twist (with its check when already made)."""
+    assert results.checked is not None and results.plan is not None and results.skill
+    ck = results.checked.checks[results.checked.selection.method]
+    return ExecutionPlan(
         approach_t=np.asarray(ck.t),
         approach_q=np.asarray(ck.q),
         twist_t=np.asarray(results.skill.twist.t),
         twist_T=results.plan.T_twist,
         approach_goal=results.scenario.T_base_pregrasp()[:3, 3],
+        twist=twist,
     )
-    return execute(results.scenario, world, plan, ik=ik)
 
 
 def _verdict(results: RunResults) -> list[str]:
@@ -386,6 +398,36 @@ def checked_plan(
         yield results, world, ik
 
 
+def prepare_plans(skill: PreparedSkill, scenarios: Iterable[Scenario]) -> PreparedSkill:
+    """``skill`` with a :class:`~lab.stage_results.PreparedPlan` for each scenario's world.
+
+    Made by the same stages and in the same order as :func:`run_scenario` (plan, IK of the
+    poses, every candidate's check, the selected approach's twist check), so a run that takes
+    one gives the report it would have computed (``approach.plan_reused`` aside). Runs whose
+    scenarios differ only in :data:`~lab.stage_results.PHYSICS_KEYS` (frictions, grip force)
+    share one; a campaign prepares them where several runs would otherwise repeat the work.
+    Raises ``ValueError`` for a scenario of another skill, :class:`StageFailed` when the
+    world cannot be built.
+    """
+    plans = dict(skill.plans)
+    for sc in scenarios:
+        if skill_key(sc) != skill.key:
+            raise ValueError(f"{sc.name}: the skill was prepared for another task")
+        key = plan_key(sc)
+        if key not in plans:
+            plans[key] = _prepared_plan(sc, skill, key)
+    return replace(skill, plans=plans)
+
+
+def _prepared_plan(scenario: Scenario, skill: PreparedSkill, key: str) -> PreparedPlan:
+    with checked_plan(scenario, prepared=skill) as (results, world, ik):
+        assert results.reach is not None and results.checked is not None and results.plan
+        twist = None
+        if results.checked.selection.method is not None:
+            twist, _ = twist_plan(scenario, world, _execution_plan(results, None), ik)
+    return PreparedPlan(key, results.plan, results.reach, results.checked, twist)
+
+
 # -- one run ------------------------------------------------------------------------------------
 
 
@@ -412,7 +454,12 @@ def _skill_stages(
         skill = prepared or _learn_skill(sc, *demo_set, rngs["learn"])
         results.skill, results.reused = skill, prepared is not None
         rep.fill_skill(report, skill)
-        results.plan = _plan(sc, skill)
+        results.prepared_plan = skill.plans.get(plan_key(sc)) if skill.plans else None
+        if results.prepared_plan is not None:
+            results.plan = results.prepared_plan.plan
+            report["approach"]["plan_reused"] = True
+        else:
+            results.plan = _plan(sc, skill)
         rep.fill_plan(report, results.plan)
 
 
@@ -426,10 +473,11 @@ def _world_stages(results: RunResults, report: dict[str, Any], stages: _Stages, 
             world = held.enter_context(build_world(results.scenario, client))
             results.world_geometry = tuple(world.geometry)
         with stages.run("check"):
-            results.reach = _reachability(results.scenario, ik)
+            prepared = results.prepared_plan
+            results.reach = _reachability(results.scenario, ik) if not prepared else prepared.reach
             rep.fill_reachability(report, results.reach)
             stages.failures.extend(results.reach.failures)
-            results.checked = _check(results, world, ik)
+            results.checked = _check(results, world, ik) if not prepared else prepared.checked
             rep.fill_check(report, results.checked)
             sel = results.checked.selection
             if sel.method is None:

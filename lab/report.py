@@ -79,6 +79,7 @@ def skeleton(scenario: Scenario) -> dict[str, Any]:
             "planned_end_error_pct": None,
             "executed_end_error_pct": None,
             "executed_min_clearance_m": None,
+            "plan_reused": False,
         },
         "twist": {
             "gmm_components": None,

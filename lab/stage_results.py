@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -22,6 +23,7 @@ from lab.scenario import Scenario
 
 if TYPE_CHECKING:  # heavy modules (physics, FCL); only their types are named here
     from lab.check import CandidateCheck, Selection
+    from lab.check.twist import TwistPlan
     from lab.execution import Execution
     from lab.sim.objects import BodyGeometry
     from lab.verdict import Verdict
@@ -45,10 +47,31 @@ WORLD_KEYS: tuple[tuple[str, ...], ...] = (
 )
 
 
+#: Scenario keys a prepared plan (the candidates, their checks, the twist's check) does not
+#: read: the physics it is executed in. Runs that differ only here share one plan.
+PHYSICS_KEYS: tuple[tuple[str, ...], ...] = (
+    ("name",),
+    ("description",),
+    ("grasp", "force_n"),
+    ("object", "friction_torque_nm"),
+    ("thread", "friction_torque_nm"),
+)
+
+
 def skill_key(scenario: Scenario) -> str:
     """Fingerprint of what a skill is learned from: the scenario without :data:`WORLD_KEYS`."""
+    return _digest(scenario, WORLD_KEYS)
+
+
+def plan_key(scenario: Scenario) -> str:
+    """Fingerprint of what a plan is made and checked from: the scenario without
+    :data:`PHYSICS_KEYS` (obstacles, fixture pose, limits and checks all count)."""
+    return _digest(scenario, PHYSICS_KEYS)
+
+
+def _digest(scenario: Scenario, dropped: tuple[tuple[str, ...], ...]) -> str:
     data = scenario.model_dump(mode="json")
-    for path in WORLD_KEYS:
+    for path in dropped:
         node: Any = data
         for k in path[:-1]:
             node = node.get(k) if isinstance(node, dict) else None
@@ -77,6 +100,7 @@ class PreparedSkill:
     twist: TwistSkill
     twist_channel: int
     approach_outliers: int
+    plans: Mapping[str, PreparedPlan] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -137,17 +161,34 @@ class Checked:
     selection: Selection
 
 
+@dataclass(frozen=True, eq=False)
+class PreparedPlan:
+    """A skill's plan for one world geometry, checked: the candidates, the start, pre-grasp
+    and grasp IK, every candidate's check with the selection, and the selected approach's twist
+    check (``None`` when no candidate is feasible). All of it is a deterministic function of the
+    skill and the scenario without :data:`PHYSICS_KEYS`, so runs that differ only in frictions
+    or grip force take it instead of computing it again (the same figures, bit for bit)."""
+
+    key: str
+    plan: Plan
+    reach: Reachability
+    checked: Checked
+    twist: TwistPlan | None
+
+
 @dataclass
 class RunResults:
     """Everything the stages of one run produced so far (``None``: that stage did not run).
 
     ``reused`` is True when the skill came from :func:`lab.pipeline.prepare_skill` instead of
-    being prepared inside this run.
+    being prepared inside this run; ``prepared_plan`` is the skill's plan for this world when
+    it carried one (the plan, check and twist check are then taken from it).
     """
 
     scenario: Scenario
     skill: PreparedSkill | None = None
     reused: bool = False
+    prepared_plan: PreparedPlan | None = None
     plan: Plan | None = None
     world_geometry: tuple[BodyGeometry, ...] = ()
     reach: Reachability | None = None

@@ -21,7 +21,7 @@ from lab.learn.potentials import METHODS
 from lab.paths import SCENARIO_DIR
 from lab.scenario import Scenario, load_scenario
 from lab.sim.client import PhysicsError
-from lab.stage_results import skill_key
+from lab.stage_results import plan_key, skill_key
 
 BOLT = SCENARIO_DIR / "bolt_m30_nylon.yaml"
 FAUCET = SCENARIO_DIR / "faucet_obstacle.yaml"
@@ -243,6 +243,55 @@ def test_a_prepared_skill_serves_another_world_but_not_another_task(
     assert skill_key(other_task) != faucet_skill.key
     with pytest.raises(ValueError, match="prepared skill is for another task"):
         pl.run_scenario(other_task, out_dir=None, prepared=faucet_skill)
+
+
+def _physics_only_variant(faucet: Scenario) -> Scenario:
+    """The faucet with another grip force and valve friction: the same world geometry."""
+    obj = faucet.object.model_copy(
+        update={"friction_torque_nm": 1.5 * faucet.object.friction_torque_nm}
+    )
+    grasp = faucet.grasp.model_copy(update={"force_n": 0.8 * faucet.grasp.force_n})
+    return faucet.model_copy(update={"object": obj, "grasp": grasp})
+
+
+def test_a_prepared_plan_gives_the_report_the_run_would_compute(
+    faucet: Scenario, faucet_skill: pl.PreparedSkill
+) -> None:
+    variant = _physics_only_variant(faucet)
+    assert plan_key(variant) == plan_key(faucet) and skill_key(variant) == faucet_skill.key
+    with_plan = pickle.loads(pickle.dumps(pl.prepare_plans(faucet_skill, [faucet])))
+    assert set(with_plan.plans) == {plan_key(faucet)} and not faucet_skill.plans
+    own = pl.run_scenario(variant, out_dir=None, record=False, prepared=faucet_skill).report
+    shared = pl.run_scenario(variant, out_dir=None, record=False, prepared=with_plan).report
+    assert own["approach"]["plan_reused"] is False
+    assert shared["approach"]["plan_reused"] is True
+    shared["approach"]["plan_reused"] = False
+    assert rep.without_timings(shared) == rep.without_timings(own)
+    assert shared["stages"]["execute"]["ran"] is True
+
+
+def test_a_prepared_plan_serves_its_world_only(
+    faucet: Scenario, faucet_skill: pl.PreparedSkill
+) -> None:
+    moved = faucet.model_copy(
+        update={
+            "obstacles": tuple(
+                o.model_copy(
+                    update={
+                        "position_m": (o.position_m[0], o.position_m[1] + 0.02, o.position_m[2])
+                    }
+                )
+                for o in faucet.obstacles
+            )
+        }
+    )
+    assert skill_key(moved) == faucet_skill.key and plan_key(moved) != plan_key(faucet)
+    with_plan = pl.prepare_plans(faucet_skill, [faucet])
+    report = pl.run_scenario(moved, out_dir=None, record=False, prepared=with_plan).report
+    assert report["approach"]["plan_reused"] is False  # planned and checked for its own world
+    other_task = faucet.model_copy(update={"seed": faucet.seed + 1})
+    with pytest.raises(ValueError, match="prepared for another task"):
+        pl.prepare_plans(faucet_skill, [other_task])
 
 
 def test_a_stated_plan_expectation_that_does_not_hold_fails_the_run(

@@ -10,6 +10,11 @@ Why it is written this way:
   per (scenario, seed) puts demonstrations + fit into Ray's object store and the runs take it
   as an argument (Ray resolves it before they start). A skill used by one run only is not
   prepared apart (nothing to share).
+- Of the runs that share a skill, those whose worlds differ only in frictions or grip force
+  also share its plan (candidates, checks, the twist check: ``lab.stage_results.PreparedPlan``),
+  made once by the same ``prepare`` task for every such world; their reports say
+  ``approach.plan_reused``. The plans follow from the run plan alone, so whether a run reuses
+  does not depend on the number of workers or the order they finish in.
 - Workers return the report (and the recording's bytes for a failed run or on request); the
   driver alone writes files, atomically, so a cluster needs no shared file system and an
   interrupt (Ctrl-C, a lost worker) never leaves a half-written file. Ray re-executes a task
@@ -81,6 +86,7 @@ class CampaignRun:
     wall_s: float
     workers: int
     skills_prepared: int
+    plans_prepared: int = 0
     interrupted: bool = False
     budget_stopped: bool = False
     extras: dict[str, Any] = field(default_factory=dict)
@@ -95,13 +101,16 @@ def pin_threads() -> None:
     threadpool_limits(1)
 
 
-def prepare(scenario: Scenario) -> Any:
-    """Demonstrate + fit once (a Ray task body; also used in-process by the benchmark)."""
+def prepare(scenario: Scenario, plan_worlds: tuple[Scenario, ...] = ()) -> Any:
+    """Demonstrate + fit once, and plan + check once for each of ``plan_worlds`` (the worlds
+    several runs of this skill share, differing only in frictions or grip force); a Ray task
+    body, also used in-process by the benchmark."""
     pin_threads()
-    from lab.pipeline import StageFailed, prepare_skill
+    from lab.pipeline import StageFailed, prepare_plans, prepare_skill
 
     try:
-        return prepare_skill(scenario)
+        skill = prepare_skill(scenario)
+        return prepare_plans(skill, plan_worlds) if plan_worlds else skill
     except StageFailed as exc:
         raise RunInfeasible(exc.reason) from None
 
@@ -216,6 +225,25 @@ def _group_sizes(todo: list[int], keys: list[str]) -> dict[str, int]:
     return sizes
 
 
+def shared_worlds(
+    indices: list[int], keys: list[str], scenarios: list[Scenario], shared: set[str]
+) -> dict[str, tuple[Scenario, ...]]:
+    """Per shared skill, one scenario for each world (plan key) that two or more of its runs
+    share: the plans its ``prepare`` task makes once. A function of the run plan alone, so the
+    same runs reuse whatever the number of workers and whatever a resume left to run."""
+    from lab.stage_results import plan_key
+
+    runs_per_world: dict[tuple[str, str], list[int]] = {}
+    for i in indices:
+        if keys[i] in shared:
+            runs_per_world.setdefault((keys[i], plan_key(scenarios[i])), []).append(i)
+    worlds: dict[str, tuple[Scenario, ...]] = {}
+    for (k, _), idx in runs_per_world.items():
+        if len(idx) >= 2:
+            worlds[k] = (*worlds.get(k, ()), scenarios[idx[0]])
+    return worlds
+
+
 @dataclass
 class _Dispatch:
     """The driver's bookkeeping while runs are in flight: which skill each run takes, the
@@ -230,6 +258,7 @@ class _Dispatch:
     out: CampaignRun
     prep_task: Any
     run_task: Any
+    worlds: dict[str, tuple[Scenario, ...]] = field(default_factory=dict)
     skill_refs: dict[str, Any] = field(default_factory=dict)
     pending: dict[Any, int] = field(default_factory=dict)
     preparing: dict[Any, str] = field(default_factory=dict)  # prepare task -> skill key
@@ -248,10 +277,12 @@ class _Dispatch:
         ref = None
         if k in self.shared:
             if k not in self.skill_refs:
-                self.skill_refs[k] = self.prep_task.remote(self.scenarios[i])
+                worlds = self.worlds.get(k, ())
+                self.skill_refs[k] = self.prep_task.remote(self.scenarios[i], worlds)
                 self.preparing[self.skill_refs[k]] = k
                 self.waiting[k] = set()
                 self.out.skills_prepared += 1
+                self.out.plans_prepared += len(worlds)
             ref = self.skill_refs[k]
             self.left[k] -= 1
             if self.left[k] == 0:
@@ -349,7 +380,11 @@ def run_campaign(
     keys = [skill_key(sc) for sc in scenarios]
     todo = _resumed_and_todo(runs, keys, store, resume, results, on_result)
     group_size = _group_sizes(todo, keys)
-    shared = {k for k, c in group_size.items() if reuse and c >= 2}
+    # Who shares follows from the whole plan, not from what is left to run, so a resumed
+    # campaign's reports say the same as an uninterrupted one's (a skill left with one run
+    # is still prepared apart: the same work, done in its prepare task).
+    planned = _group_sizes(list(range(len(runs))), keys)
+    shared = {k for k in group_size if reuse and planned[k] >= 2}
 
     started = init_ray(address, workers) if todo else False
     out = CampaignRun(results, 0.0, 0, 0)
@@ -368,6 +403,7 @@ def run_campaign(
             out,
             prep_task=ray.remote(num_cpus=1, max_retries=3)(prepare),
             run_task=ray.remote(num_cpus=1, max_retries=3, num_returns=1)(execute_run),
+            worlds=shared_worlds(list(range(len(runs))), keys, scenarios, shared),
         )
 
         def over_budget() -> bool:

@@ -46,7 +46,8 @@ def _summary_md(s: dict[str, Any]) -> str:
     lines += [
         "",
         f"skill reuse: {sr['skills_prepared']} prepared, "
-        f"{sr['runs_on_shared_skill']} runs on a shared skill",
+        f"{sr['runs_on_shared_skill']} runs on a shared skill; "
+        f"{sr['plans_prepared']} plans prepared, {sr['runs_on_shared_plan']} runs on a shared plan",
     ]
     return "\n".join(lines)
 

@@ -68,6 +68,7 @@ def _run_row(res: RunResult) -> dict[str, Any]:
         "failures": fails,
         "skill": res.skill,
         "skill_key": res.skill_key,
+        "plan_reused": bool((r.get("approach") or {}).get("plan_reused")),
         "resumed": res.resumed,
         "report": f"runs/{res.run.run_id}.json" if res.report is not None else None,
         "recording": r.get("recording") and f"runs/{r['recording']}",
@@ -148,8 +149,11 @@ def build_summary(campaign: Campaign, runs: list[RunSpec], cr: CampaignRun) -> d
             "skills_prepared": cr.skills_prepared,
             "runs_on_shared_skill": len(shared),
             "runs_with_own_skill": len(fresh) - len(shared),
+            "plans_prepared": cr.plans_prepared,
+            "runs_on_shared_plan": sum(1 for x in rows if x["plan_reused"] and not x["resumed"]),
             "note": "runs that differ only in the world (obstacles, friction, grip force) "
-            "share the demonstrations and the learned skill of their scenario and seed",
+            "share the demonstrations and the learned skill of their scenario and seed; "
+            "those that differ only in friction or grip force share its checked plan too",
         },
         "scenarios": per,
         "runs": rows,
@@ -223,5 +227,6 @@ def print_summary(summary: dict[str, Any]) -> None:
         + (f", {rps:.2f} runs/s" if rps else "")
         + f"; skill reuse: {sr['skills_prepared']} skills prepared, "
         f"{sr['runs_on_shared_skill']} runs on a shared skill, "
-        f"{sr['runs_with_own_skill']} with their own"
+        f"{sr['runs_with_own_skill']} with their own; {sr['plans_prepared']} plans prepared, "
+        f"{sr['runs_on_shared_plan']} runs on a shared plan"
     )

@@ -10,10 +10,11 @@ and talks to PyBullet only through ``lab.sim.runner.Runner``. What it measured i
 ``lab.measurements``.
 
 Entry points: :class:`ExecutionPlan`, :func:`execute` (an :class:`Execution`), and
+`twist_plan` (the twist check ``execute`` would run), and
 :func:`ideal_twist` for tests and benches that must not depend on the learner.
 """
 
-from lab.execution.executor import Execution, execute
+from lab.execution.executor import Execution, execute, twist_plan
 from lab.execution.plan import ExecutionPlan, ideal_twist
 
-__all__ = ["Execution", "ExecutionPlan", "execute", "ideal_twist"]
+__all__ = ["Execution", "ExecutionPlan", "execute", "ideal_twist", "twist_plan"]

@@ -82,7 +82,7 @@ def execute(
     carry its reasons (``executed=False``) and the verdict fails. ``bench=True`` also times a
     bare ``stepSimulation`` loop per phase (bench/execute.py).
     """
-    twist, plan_wall = _twist_plan(scenario, world, plan, ik)
+    twist, plan_wall = twist_plan(scenario, world, plan, ik)
     opening = min(object_model(scenario).part_radius_m + PAD_GAP_M, world.robot.finger_stroke)
     q_path = np.asarray(plan.approach_q, dtype=float)
     place_robot(world, q_path[0], opening)
@@ -107,10 +107,14 @@ def execute(
     )
 
 
-def _twist_plan(
+def twist_plan(
     scenario: Scenario, world: World, plan: ExecutionPlan, ik: IKSolver | None
 ) -> tuple[TwistPlan, float]:
-    """The plan's twist check, or (none given) the check run now; and its wall time [s]."""
+    """The plan's twist check, or (none given) the check run now; and its wall time [s].
+
+    What :func:`execute` runs before its first step; public so that a run can check the twist
+    once and hand it to several executions (``ExecutionPlan.twist``).
+    """
     angle = world.object_angle()
     if plan.twist is not None:
         if abs(plan.twist.object_angle - angle) > OBJECT_ANGLE_TOL_RAD:

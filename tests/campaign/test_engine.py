@@ -145,6 +145,15 @@ def _check_one_worker(interrupted: dict, campaign_file: Path, tmp_path: Path) ->
     summary = json.loads((tmp_path / "campaign.json").read_text())
     assert summary["skill_reuse"]["skills_prepared"] == 1
     assert summary["skill_reuse"]["runs_on_shared_skill"] == 3
+    # the nominal world and the grip-force run share one plan; the moved obstacle plans its own
+    assert summary["skill_reuse"]["plans_prepared"] == 1
+    assert summary["skill_reuse"]["runs_on_shared_plan"] == 2
+    reused = {r["run_id"]: r["plan_reused"] for r in summary["runs"]}
+    assert reused == {
+        "faucet_obstacle-s90-nominal": True,
+        "faucet_obstacle-s90-c000": True,
+        "faucet_obstacle-s90-c001": False,
+    }, reused
     block = summary["scenarios"]["faucet_obstacle"]
     assert block["runs"] == 3 and block["nominal_failure_floor"]["runs"] == 1
     assert set(block["axes"]) == {"grip_force_scale", "obstacle_dy_mm"}
