@@ -19,14 +19,18 @@ scenarios:                         # relative to this file's folder
   - ../scenarios/bottle_cap_free_yaw.yaml
   - ../scenarios/bolt_m24_steel_box.yaml
   - ../scenarios/bolt_m30_nylon_lamp.yaml
-  # bolt_m24_weak_grip is left out: it must fail, so it says nothing about a skill's success rate
+  - ../scenarios/bolt_m20_steel_torque.yaml
+  - ../scenarios/bolt_m24_soft_torque_angle.yaml
+  - ../scenarios/bottle_cap_closing_torque.yaml
+  # Left out: the scenarios that must fail (bolt_m24_weak_grip, bolt_m24_torque_weak_grip,
+  # bolt_m20_steel_hooded); they say nothing about a skill's success rate.
 seeds: 20                          # a count (drawn from 'seed') or a list of seeds
 
 perturbations: {}                  # none: every run is a nominal run
 plan: {kind: grid}
 
 budget:
-  max_runs: 260                    # a plan with more runs is refused
+  max_runs: 400                    # a plan with more runs is refused
   max_wall_s: null                 # no run starts after this many seconds (null: no limit)
 
 record: failures                   # keep the Rerun recording of failed runs only (all | none)

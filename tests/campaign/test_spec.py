@@ -35,6 +35,18 @@ def test_shipped_campaigns_load_and_fit_their_budgets() -> None:
         assert len(runs) <= c.spec.budget.max_runs
 
 
+def test_the_nominal_campaign_runs_every_scenario_that_must_pass() -> None:
+    """A scenario added to ``scenarios/`` joins the nominal failure floor, or it is one whose
+    ``expect.passed`` is false (a success rate of a skill that must fail means nothing)."""
+    from lab.paths import SCENARIO_DIR
+    from lab.scenario import load_scenario
+
+    root = Path(__file__).resolve().parents[2] / "campaigns"
+    listed = {sc.name for _, sc in load_campaign(root / "nominal.yaml").scenarios}
+    shipped = [load_scenario(p) for p in sorted(SCENARIO_DIR.glob("*.yaml"))]
+    assert listed == {sc.name for sc in shipped if sc.expect.passed}
+
+
 CASES = {
     "unknown-key": (dict(sedes=3), "sedes: unknown key"),
     "missing-budget": ("budget", "budget: required key is missing"),
