@@ -54,6 +54,16 @@ def stroke_count(scenario: Scenario) -> int:
     return math.ceil(turn / STROKE_MAX_DEG - 1e-9)
 
 
+def taught_strokes(scenario: Scenario, learned: TwistProfile) -> int:
+    """How many times the executor repeats the learned stroke: :func:`stroke_count`, or more
+    when the demonstrations taught a shorter stroke (a teacher whose wrist had no room for
+    the stroke turned in one stroke more; a user's recorded strokes), so that the strokes
+    together make the task's turn."""
+    angle = abs(math.degrees(float(learned.angle[-1] - learned.angle[0])))
+    taught = round(scenario.task.turn_deg / angle) if angle > 1.0 else 1
+    return max(stroke_count(scenario), taught)
+
+
 def repeated(profile: TwistProfile, times: int) -> TwistProfile:
     """``profile`` (one stroke, at rest at both ends) followed by ``times - 1`` copies of it,
     each continuing from where the previous one ended."""
@@ -519,7 +529,7 @@ def check_twist(
     learned = profile_from_curve(scenario, twist_t, twist_T)
     stroke = wrist_limited(learned, float(ik.robot.max_speed[6]))
     scale = float(stroke.t[-1] / learned.t[-1]) if learned.t[-1] > 0 else 1.0
-    strokes = stroke_count(scenario)
+    strokes = taught_strokes(scenario, learned)
     profile = repeated(stroke, strokes)
     segments, kin = plan_twist(
         scenario,

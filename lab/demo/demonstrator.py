@@ -50,6 +50,9 @@ JOINT_MARGIN_RAD = np.radians(3.0)
 NOMINAL_POINTS = 91
 #: Before a twist, A7 is wound up to this far from the limit it turns away from (rad).
 WIND_UP_MARGIN_RAD = np.radians(5.0)
+#: Strokes the teacher may add to :func:`lab.check.twist.stroke_count` when no grip leaves the
+#: wrist room for the stroke (one more halves a one-stroke turn: always room then).
+MORE_STROKES = 1
 #: During the twist, the other joints' pull to mid-range relative to A7's pull to its start side.
 TWIST_CENTRING = 0.1
 #: Largest joint change of one IK (Newton) step (rad).
@@ -100,16 +103,17 @@ def _approach_route(sc: Scenario) -> _Route:
     return _Route("approach", pose, "bell", d.approach_duration_s, 1.0)
 
 
-def _twist_route(sc: Scenario, yaw_shift: float = 0.0) -> _Route:
-    """The teaching twist: one stroke (:func:`lab.check.twist.stroke_count`) from the grasp
-    turned by ``yaw_shift`` rad about the object axis (a symmetric equivalent of it)."""
+def _twist_route(sc: Scenario, yaw_shift: float = 0.0, strokes: int | None = None) -> _Route:
+    """The teaching twist: one of ``strokes`` equal strokes (default
+    :func:`lab.check.twist.stroke_count`) from the grasp turned by ``yaw_shift`` rad about the
+    object axis (a symmetric equivalent of it)."""
     off = np.asarray(sc.demonstrator.teach_offset_m)
     T_obj = _shifted(sc.T_base_object(), off)
     T_grasp = _shifted(sc.T_base_grasp(), off)
     R_shift = np.eye(4)
     R_shift[:3, :3] = Rotation.from_euler("z", yaw_shift).as_matrix()
     T_obj_grasp = R_shift @ np.linalg.inv(T_obj) @ T_grasp
-    strokes = stroke_count(sc)
+    strokes = stroke_count(sc) if strokes is None else strokes
     angle = sc.turn_sign * np.radians(sc.task.turn_deg) / strokes
     advance = sc.expected_advance_m / strokes
 
@@ -319,26 +323,30 @@ def _grip_shifts(sc: Scenario) -> list[float]:
 
 def _plan_twist(kin: _Kinematics, ik: IKSolver, sc: Scenario) -> _Nominal:
     """The twist's nominal path from the first of the grasp's symmetric equivalents (stated
-    grasp first) whose path keeps every joint inside its limits; else the first problem."""
-    best: tuple[float, _Nominal] | None = None
+    grasp first) whose path keeps every joint inside its limits; else the first problem.
+
+    When no equivalent leaves the wrist room for the stroke (a hex offers a grip every 60 deg,
+    and a 300 deg stroke fits A7 only from a 46 deg window of start yaws), the teacher turns in
+    one stroke more, as a person would: grip, turn, let go, turn back, grip again. The learner
+    learns the shorter stroke and the twist check repeats it as often as the task needs
+    (:func:`lab.check.twist.taught_strokes`).
+    """
     problem: DemonstrationError | None = None
-    for shift in _grip_shifts(sc):
-        try:
-            nominal, margin = _plan_twist_at(kin, ik, sc, shift)
-        except DemonstrationError as exc:
-            problem = problem or exc
-            continue
-        if best is None or margin > best[0]:
-            best = (margin, nominal)
-        break  # _check_plan passed: every joint inside its limits
-    if best is None:
-        assert problem is not None
-        raise problem
-    return best[1]
+    first = stroke_count(sc)
+    for strokes in range(first, first + MORE_STROKES + 1):
+        for shift in _grip_shifts(sc):
+            try:
+                nominal, _ = _plan_twist_at(kin, ik, sc, shift, strokes)
+            except DemonstrationError as exc:
+                problem = problem or exc
+                continue
+            return nominal  # _check_plan passed: every joint inside its limits
+    assert problem is not None
+    raise problem
 
 
 def _plan_twist_at(
-    kin: _Kinematics, ik: IKSolver, sc: Scenario, yaw_shift: float
+    kin: _Kinematics, ik: IKSolver, sc: Scenario, yaw_shift: float, strokes: int
 ) -> tuple[_Nominal, float]:
     """Wind A7 towards the limit it turns away from, then turn; pick the best-margin start.
 
@@ -346,7 +354,7 @@ def _plan_twist_at(
     (flips) with A7 nearest that limit, wound further in the null space, and the null-space
     objective keeps winding during the turn. Returns the path and its smallest joint margin.
     """
-    route = _twist_route(sc, yaw_shift)
+    route = _twist_route(sc, yaw_shift, strokes)
     P0, Q0 = route.pose(np.array([0.0]))
     res = ik.solve(P0[0], Q0[0])
     if not res.ok(1e-4):
@@ -354,9 +362,7 @@ def _plan_twist_at(
             sc.name, "twist", "no IK solution within the limits at the teaching grasp pose"
         )
     # Which way A7 turns: its axis (the Jacobian's angular column) against the turn.
-    turn_vec = (
-        sc.T_base_object()[:3, 2] * sc.turn_sign * np.radians(sc.task.turn_deg) / stroke_count(sc)
-    )
+    turn_vec = sc.T_base_object()[:3, 2] * sc.turn_sign * np.radians(sc.task.turn_deg) / strokes
     mid = 0.5 * (kin.lower + kin.upper)
     weight = np.full(7, TWIST_CENTRING)
     weight[6] = 1.0

@@ -21,6 +21,7 @@ from lab.check.twist import (
     profile_from_curve,
     repeated,
     stroke_count,
+    taught_strokes,
     wrist_limited,
 )
 from lab.execution import ideal_twist
@@ -187,6 +188,18 @@ def test_turns_beyond_one_motion_are_taught_in_equal_strokes(turn: float, stroke
     sc = scenario("bolt_m24_nylon", task={"turn_deg": float(turn)})
     assert stroke_count(sc) == strokes
     assert turn / strokes <= (360.0 if strokes == 1 else STROKE_MAX_DEG)
+
+
+@pytest.mark.parametrize(
+    ("turn", "taught", "strokes"), [(300, 300, 1), (300, 150, 2), (720, 240, 3), (720, 180, 4)]
+)
+def test_the_learned_stroke_is_repeated_until_it_makes_the_turn(
+    turn: float, taught: float, strokes: int
+) -> None:
+    """A teacher who turned in shorter strokes (no room for one) is repeated more often; a
+    stroke as long as :func:`stroke_count` says is repeated that many times."""
+    sc = scenario("bolt_m24_nylon", task={"turn_deg": float(turn)})
+    assert taught_strokes(sc, _profile(sc, turn_deg=taught)) == strokes
 
 
 def test_a_repeated_stroke_plans_one_grip_per_stroke(ik: IKSolver) -> None:

@@ -102,10 +102,27 @@ def test_taught_on_the_shifted_copy(name, scenario, default_demos):
         R = Rotation.from_quat(tw.quat_xyzw)
         axis = sc.T_base_object()[:3, 2]
         turned = np.degrees(np.sum((R[1:] * R[:-1].inv()).as_rotvec() @ axis))
-        stroke = sc.task.turn_deg / stroke_count(sc)  # one stroke beyond a full turn
-        assert turned == pytest.approx(sc.turn_sign * stroke, abs=2.0)
+        strokes = _taught_strokes(sc)  # one stroke beyond a full turn
+        assert turned == pytest.approx(sc.turn_sign * sc.task.turn_deg / strokes, abs=2.0)
         advance = (tw.position[-1] - tw.position[0]) @ axis
-        assert advance == pytest.approx(sc.expected_advance_m / stroke_count(sc), abs=tol)
+        assert advance == pytest.approx(sc.expected_advance_m / strokes, abs=tol)
+
+
+def _taught_strokes(sc: Scenario) -> int:
+    """:func:`stroke_count`, and one more for the shipped scenario whose wrist has no room."""
+    return stroke_count(sc) + (sc.name == "bolt_m30_nylon_yawed")
+
+
+def test_a_stroke_no_grip_has_room_for_is_taught_in_two(scenario, default_demos):
+    """The yawed M30: no grip of the hex leaves A7 room for 300 deg, so the teacher turns in
+    two 150 deg strokes (the unyawed bolt in one)."""
+    sc = scenario("bolt_m30_nylon_yawed")
+    assert stroke_count(sc) == 1
+    axis = sc.T_base_object()[:3, 2]
+    for tw in default_demos("bolt_m30_nylon_yawed").twist:
+        R = Rotation.from_quat(tw.quat_xyzw)
+        turned = np.degrees(np.sum((R[1:] * R[:-1].inv()).as_rotvec() @ axis))
+        assert turned == pytest.approx(sc.turn_sign * 150.0, abs=2.0)
 
 
 def _band_amplitude(x: np.ndarray, dt: float, band: tuple[float, float]) -> float:
@@ -236,8 +253,10 @@ def test_pose6_unwrapped_for_tool_down(default_demos):
 
 
 def test_too_large_a_turn_is_reported(scenario, small, monkeypatch):
-    """A stroke beyond what the wrist can turn is named (taught in one motion on purpose)."""
+    """A stroke beyond what the wrist can turn is named (taught in one motion on purpose, and
+    the teacher allowed no stroke more)."""
     monkeypatch.setattr("lab.check.twist.ONE_MOTION_MAX_DEG", 1e9)
+    monkeypatch.setattr("lab.demo.demonstrator.MORE_STROKES", 0)
     sc = scenario("bottle_cap")
     sc = sc.model_copy(update={"task": sc.task.model_copy(update={"turn_deg": 600.0})})
     with pytest.raises(DemonstrationError, match="bottle_cap: twist"):
@@ -270,7 +289,7 @@ def test_the_teacher_grips_at_a_symmetric_equivalent_that_fits() -> None:
     try:
         kin = _Kinematics(ik)
         with pytest.raises(DemonstrationError):
-            _plan_twist_at(kin, ik, sc60, 0.0)
+            _plan_twist_at(kin, ik, sc60, 0.0, 1)
         nominal = _plan_twist(kin, ik, sc60)
         assert np.min(kin.margin(nominal.q)) >= 0.0
     finally:
