@@ -61,9 +61,9 @@ from lab.campaign.engine import (  # noqa: E402
     shared_worlds,
 )
 from lab.campaign.plan import plan_runs  # noqa: E402
-from lab.campaign.skills import skill_key  # noqa: E402
 from lab.campaign.spec import load_campaign  # noqa: E402
 from lab.campaign.store import RunStore  # noqa: E402
+from lab.stage_results import skill_key  # noqa: E402
 
 STAGES = ("demonstrate", "learn", "check", "execute", "record", "total")
 TICK = os.sysconf("SC_CLK_TCK")

@@ -42,9 +42,9 @@ from typing import Any
 
 from lab.campaign.cpu import StageCPU
 from lab.campaign.plan import RunSpec
-from lab.campaign.skills import skill_key
 from lab.campaign.store import RunStore
 from lab.scenario import Scenario
+from lab.stage_results import skill_key
 
 THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 RECORD_NOT_KEPT = "campaign: passed run, recorded for failures only (record: failures)"

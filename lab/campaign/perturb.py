@@ -164,6 +164,13 @@ AXES: dict[str, Axis] = {
 }
 
 
+#: Axes that move the object or an obstacle. How many grips a turn needs follows from the wrist
+#: posture at the grasp (a hex yawed 30 deg, or a detour ending in another posture, can need
+#: one more), so a file's ``expect.regrasps``, stated for its own placement, is not carried
+#: over to such a run; its report still counts the regrasps (``twist.regrasps``).
+PLACEMENT_AXES = frozenset(n for n in AXES if n.startswith(("object_", "obstacle_")))
+
+
 def is_nominal(values: Mapping[str, float]) -> bool:
     """No axis away from its nominal value."""
     return all(float(v) == AXES[k].nominal for k, v in values.items())
@@ -186,7 +193,17 @@ def perturb(scenario: Scenario, values: Mapping[str, float], label: str) -> Scen
     data = scenario.model_dump(mode="json")
     for name, value in active.items():
         AXES[name].apply(data, value)
+    if active.keys() & PLACEMENT_AXES:
+        data["expect"]["regrasps"] = None
     return parse_scenario(data, label)
 
 
-__all__ = ["AXES", "Axis", "ScenarioError", "is_nominal", "perturb", "world_only"]
+__all__ = [
+    "AXES",
+    "PLACEMENT_AXES",
+    "Axis",
+    "ScenarioError",
+    "is_nominal",
+    "perturb",
+    "world_only",
+]

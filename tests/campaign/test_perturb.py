@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import pytest
 
-from lab.campaign.perturb import AXES, is_nominal, perturb, world_only
-from lab.campaign.skills import skill_key
+from lab.campaign.perturb import AXES, PLACEMENT_AXES, is_nominal, perturb, world_only
 from lab.paths import SCENARIO_DIR
 from lab.scenario import ScenarioError, load_scenario, parse_scenario
+from lab.stage_results import skill_key
 
 FAUCET = load_scenario(SCENARIO_DIR / "faucet_obstacle.yaml")
 BOLT = load_scenario(SCENARIO_DIR / "bolt_m24_steel.yaml")
@@ -61,3 +61,16 @@ def test_world_only_perturbations_keep_the_skill_key() -> None:
         assert not world_only({axis: v})
         assert skill_key(perturb(FAUCET, {axis: v}, "x")) != k
     assert skill_key(FAUCET.model_copy(update={"seed": 1})) != k
+
+
+def test_a_moved_object_or_obstacle_drops_the_files_regrasp_count_only() -> None:
+    """The file's ``expect.regrasps`` is stated for its own placement; a run that moves the
+    object or an obstacle is judged on everything else (its report still counts regrasps)."""
+    assert BOLT.expect.regrasps == 0
+    assert perturb(BOLT, {"object_yaw_deg": 30.0}, "x").expect.regrasps is None
+    moved = perturb(FAUCET, {"obstacle_dy_mm": 15.0}, "x")
+    assert moved.expect.regrasps is None and moved.expect.passed is FAUCET.expect.passed
+    assert skill_key(moved) == skill_key(FAUCET)  # the skill is still shared
+    for axis, v in (("friction_scale", 2.0), ("grip_force_scale", 1.5), ("start_dy_mm", 10.0)):
+        assert axis not in PLACEMENT_AXES
+        assert perturb(BOLT, {axis: v}, "x").expect == BOLT.expect
