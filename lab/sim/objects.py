@@ -200,7 +200,11 @@ def _load_articulated(
         useFixedBase=True,
         # Implicit cylinders: the default tessellated hull makes a "round" cap a polygon whose
         # edges wedge the pads (inverted contact normals on release) - found by the executor.
-        flags=pb.URDF_USE_INERTIA_FROM_FILE | pb.URDF_USE_IMPLICIT_CYLINDER,
+        # SAT features: a hex head's or a tab's contact with a pad is clipped from the face
+        # polygons every step, so no stale point survives (docs/traps.md).
+        flags=pb.URDF_USE_INERTIA_FROM_FILE
+        | pb.URDF_USE_IMPLICIT_CYLINDER
+        | pb.URDF_INITIALIZE_SAT_FEATURES,
         physicsClientId=client,
     )
     joints: dict[str, int] = {}

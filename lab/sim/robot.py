@@ -74,7 +74,9 @@ def load_robot(client: int, fixed_base: bool = True) -> RobotModel:
         str(desc.urdf),
         basePosition=(0, 0, 0),
         useFixedBase=fixed_base,
-        flags=pb.URDF_USE_INERTIA_FROM_FILE,
+        # SAT features: the pads' contacts are rebuilt from the face polygons every step
+        # (lab.sim.world.build_world enables SAT; docs/traps.md, stale contact normals).
+        flags=pb.URDF_USE_INERTIA_FROM_FILE | pb.URDF_INITIALIZE_SAT_FEATURES,
         physicsClientId=client,
     )
     by_name: dict[str, int] = {}

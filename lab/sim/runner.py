@@ -40,6 +40,13 @@ ARM_VELOCITY_GAIN = 1.0
 #: on the 720 deg bolt (2.3 deg), 0.1 passes all 40 with A6 at most 25 N m (40 = saturated at
 #: 0.3 on the tilted M20).
 TWIST_COMPLIANT_GAIN = 0.1
+#: While a round part (an implicit cylinder: no SAT polygon) is gripped, its pad contacts are
+#: rebuilt every this many steps. GJK adds one point per step and Bullet's persistent manifold
+#: keeps every cached point's world normal while pads and part turn together: stale normals,
+#: up to 90 deg off the pad axis, then lock the cap against the pads (seen: 46 N on a pad
+#: commanded 20 N, 1.0 N m held against a Coulomb bound of 0.50 N m). Every 8 steps (~5 deg of
+#: turn at A7's twist speed) the pads read the commanded force and the cap holds its bound.
+ROUND_PART_REFRESH_EVERY = 8
 #: Clearance queries look this far [m]; farther counts as this value.
 CLEARANCE_RANGE_M = 0.5
 #: Joint states buffered before they are folded into the peaks.
@@ -124,6 +131,9 @@ class Runner:
         self.clearance = {name: math.inf for name in w.obstacles}
         self._obstacle_names = {b: n for n, b in w.obstacles.items()}
         self._rows = {k: [] for k in TRACE_KEYS}
+        shape = pb.getCollisionShapeData(w.object_body, w.part_link, physicsClientId=self.c)
+        #: Rebuild the pad contacts while gripping (a part SAT cannot clip: not box, not mesh).
+        self.refresh_while_gripped = shape[0][2] not in (pb.GEOM_BOX, pb.GEOM_MESH)
         self.theta_start = w.object_angle()
         self.adv_start = w.object_advance()
         self._wall0 = time.perf_counter()
@@ -306,6 +316,12 @@ class Runner:
         Per step only the raw states are kept (a list append); speeds, torques and positions
         are folded into the peaks and the joint range per block of steps (``_reduce``).
         """
+        if (
+            self.grip is not None
+            and self.refresh_while_gripped
+            and self._k % ROUND_PART_REFRESH_EVERY == 0
+        ):
+            self.refresh_pad_contacts()
         t0 = time.perf_counter()
         self.world.step()
         self._physics += time.perf_counter() - t0

@@ -254,7 +254,14 @@ def _build(
     """``build_world`` with the folder the filled templates and meshes are written to."""
     pb.setGravity(*GRAVITY, physicsClientId=client)
     pb.setTimeStep(DT, physicsClientId=client)
-    pb.setPhysicsEngineParameter(numSolverIterations=solver_iterations, physicsClientId=client)
+    # SAT collision between bodies loaded with SAT features (the robot and the object): a pad's
+    # contact with a hex head or a tab is clipped from the face polygons every step, so every
+    # cached manifold point gets a fresh normal. With GJK alone Bullet's persistent manifold
+    # keeps each old point's world normal while pads and part turn together, and those stale
+    # normals lock the part against the pads (docs/traps.md, stale contact normals).
+    pb.setPhysicsEngineParameter(
+        numSolverIterations=solver_iterations, enableSAT=1, physicsClientId=client
+    )
     robot = load_robot(client)
     _hold_robot(robot)
     names: dict[tuple[int, int], str] = {(robot.body, j): n for j, n in robot.link_names.items()}
