@@ -1,12 +1,12 @@
-# Expected to FAIL (NOK): an M24 steel bolt to 30 N m with the gripper's lightest grip, 20 N per
+# Expected to FAIL (NOK): an M24 steel bolt to 10 N m with the gripper's lightest grip, 20 N per
 # pad. The pads cannot transmit it: they slip, the target is never reached, and the report says
-# NOK: grip slipped, target torque not reached (tests/scenarios/test_tightening.py). In the physics
-# the pads held 3.5 to 15 N m before slipping, far above the friction-only bound 2 mu F r = 0.5 N m
-# (the hex between the pads also holds by form; docs/tightening.md, limits), so the target is set
-# at three quarters of A7's 40 N m, well clear of that. When the head lets go at such a torque
-# the release can jolt the arm's drives to their limits; the twist stops at the torque drop.
+# NOK: grip slipped, target torque not reached (tests/scenarios/test_tightening.py). Two pads of
+# F = 20 N hold F (mu w + 2 c) = 0.93 N m on this head by friction and form (lab/models/grip_hold.py,
+# docs/traps.md), so the running torque (0.3 N m) and the snug torque (0.6 N m) are below that and
+# the head seats and snugs before the grip gives way; the target is one a full grip (235 N:
+# 11 N m) could reach, ten times what this one holds.
 name: bolt_m24_torque_weak_grip
-description: M24 steel bolt to 30 N m with a 20 N grip; the pads slip (expected NOK)
+description: M24 steel bolt to 10 N m with a 20 N grip; the pads slip (expected NOK)
 seed: 26
 
 object:
@@ -17,7 +17,7 @@ object:
     position_m: [-0.59529, -0.06836, 0.2780]
 
 thread:
-  friction_torque_nm: 0.8
+  friction_torque_nm: 0.3
 
 task:
   turn_deg: 300
@@ -32,10 +32,10 @@ demonstrator:
 
 tightening:
   strategy: torque
-  target_torque_nm: 30.0
+  target_torque_nm: 10.0
   joint: hard
   seat_deg: 150
-  snug_torque_nm: 2.0
+  snug_torque_nm: 0.6
 
 expect:
   passed: false

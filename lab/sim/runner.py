@@ -389,6 +389,10 @@ class Runner:
         self.grip = None
         return peak
 
+    def current_slip(self) -> float:
+        """Hand yaw minus part angle since the grip started [rad] (0 when not gripping)."""
+        return self._update_slip()
+
     def _update_slip(self, xyzw: np.ndarray | None = None) -> float:
         g = self.grip
         if g is None:

@@ -9,6 +9,7 @@ import re
 import pytest
 
 from lab import record as rec
+from lab.models.grip_hold import holding_torque_nm
 from lab.paths import SCENARIO_DIR
 from lab.scenario import load_scenario
 
@@ -48,11 +49,14 @@ def test_the_weak_grip_is_nok_because_the_pads_slip(scenario_runs) -> None:
     # the pads slipped far, or the twist stopped at the torque drop as they let go
     assert t["grip_slip_deg"] > 10 * sc.expect.slip_max_deg or t["stopped_by"] == "torque drop"
     assert t["peak_torque_nm"] < sc.tightening.target_torque_nm
+    # what let go is what friction and the hex's form hold (lab/models/grip_hold.py)
+    holding = holding_torque_nm(sc, sc.grasp.force_n)
+    assert 0.9 * holding < t["peak_torque_nm"] < 1.4 * holding
     assert any(x.startswith("grip slipped") for x in t["reasons"]), t["reasons"]
     assert any(x.startswith("target torque not reached") for x in t["reasons"]), t["reasons"]
     assert t["stopped_by"] in ("torque drop", "end of turn")
-    # nothing else went wrong: the failures are the slip and what follows from it (the head
-    # let go at several N m at once, which can jolt the arm's drives to their limits)
+    # nothing else went wrong: the failures are the slip and what follows from it (a head
+    # letting go at once can jolt the arm's drives to their limits)
     allowed = ("tightening NOK: grip slipped", "tightening NOK: target torque not reached", "slip ")
     jolt = re.compile(r"A[1-7] (torque .* \(saturated\)|speed .* data-sheet limit)")
     assert all(f.startswith(allowed) or jolt.match(f) for f in r["failures"]), r["failures"]

@@ -2,27 +2,27 @@
 
 The regression suite would prove little if every shipped scenario passed: here the lab has to
 say no, for the right reason. ``bolt_m24_weak_grip`` holds an M24 bolt with 20 N per pad against
-a 3 N m thread (Coulomb: the pads hold well under 1 N m), so the object must lag the gripper: the
+a 3 N m thread (friction and form: the pads hold 0.93 N m), so the object must lag the gripper: the
 slip is far over the limit and the object turns short of the target. The run itself comes from
 the session's ``lab run`` of every scenario (``conftest.py``).
 """
 
 from __future__ import annotations
 
-from lab import catalog
+from lab.models.grip_hold import coulomb_torque_nm, holding_torque_nm
 from lab.paths import SCENARIO_DIR
 from lab.scenario import load_scenario
 
 NAME = "bolt_m24_weak_grip"
 
 
-def test_the_grip_is_too_weak_by_coulomb() -> None:
-    """The scenario is what it claims: the pads' friction torque is below the thread's."""
+def test_the_grip_is_too_weak_by_friction_and_form() -> None:
+    """The scenario is what it claims: what the pads hold (friction plus the hex's form) is
+    well below the thread's torque."""
     sc = load_scenario(SCENARIO_DIR / f"{NAME}.yaml")
     assert sc.expect.passed is False
-    mu = catalog.MATERIALS[sc.object.material].friction
-    radius = catalog.BOLTS[sc.object.size].across_flats / 2
-    holding_nm = 2 * mu * sc.grasp.force_n * radius
+    holding_nm = holding_torque_nm(sc, sc.grasp.force_n)
+    assert holding_nm > coulomb_torque_nm(sc, sc.grasp.force_n)
     assert sc.thread is not None and sc.thread.friction_torque_nm > 3 * holding_nm
 
 
