@@ -213,7 +213,10 @@ def test_finger_pads_clear_the_fixture_at_the_grasp(path: Path, client: int, ik:
             )
             d = min(p[8] for p in pts)
             assert d > abs(sc.expected_advance_m), (name, j, d)
-    # the pads 3 mm open do not touch the gripped part before closing
+    # the pads 3 mm open do not touch the gripped part before closing (measured by GJK: the
+    # world's SAT collision, which pads and part use, reports no distance between separated
+    # shapes)
+    pb.setPhysicsEngineParameter(enableSAT=0, physicsClientId=client)
     for j in w.robot.fingers:
         pts = pb.getClosestPoints(
             w.robot.body,
@@ -224,6 +227,7 @@ def test_finger_pads_clear_the_fixture_at_the_grasp(path: Path, client: int, ik:
             physicsClientId=client,
         )
         assert min(p[8] for p in pts) > 0.0
+    pb.setPhysicsEngineParameter(enableSAT=1, physicsClientId=client)
 
 
 @pytest.mark.parametrize("path", FILES, ids=IDS)
