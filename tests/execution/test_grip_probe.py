@@ -2,8 +2,8 @@
 
 Each case closes on a part with its force per pad, turns it 90 deg with the hand (pads and part
 turning together: what once left stale contact normals in Bullet's persistent manifold, locking
-the part at up to 15 times its Coulomb bound with up to 750 N on the pads; docs/traps.md), then loads
-it with a torque rising at its predicted holding torque per second until it slips.
+the part at up to 15 times its Coulomb bound with up to 750 N on the pads; docs/traps.md),
+then loads it with a torque rising at its predicted holding torque per second until it slips.
 
 Tolerances. Pad force: the squeeze's velocity motor saturates at F, and a contact solve of 200
 iterations shares the normal impulse among the manifold's points to a few per cent (measured
