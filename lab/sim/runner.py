@@ -364,9 +364,10 @@ class Runner:
         rotate together, so while the gripped part turns, old points keep normals that are up
         to the turned angle stale; on release such a point holds a pad shut (seen: 190 N on a
         pad that was commanded open, dragging the arm). Toggling the pair's collision filter
-        and re-running collision detection leaves only fresh points. Done before opening
-        only: refreshing while gripping leaves a one-point manifold for a step, and a box tab
-        held by form then jumps by degrees (seen on the faucet).
+        and re-running collision detection leaves only fresh points. Done before opening,
+        and every ``ROUND_PART_REFRESH_EVERY`` steps while a round part is gripped (a hex
+        head or a tab is clipped afresh every step by SAT, lab.sim.world; without SAT a
+        refresh left a box tab a one-point manifold for a step and it jumped by degrees).
         """
         w = self.world
         for value in (0, 1):
