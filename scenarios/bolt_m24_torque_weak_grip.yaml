@@ -1,12 +1,13 @@
-# Expected to FAIL (NOK): an M24 steel bolt to 10 N m with the gripper's lightest grip, 20 N per
-# pad. The pads cannot transmit it: they slip, the target is never reached, and the report says
-# NOK: grip slipped, target torque not reached (tests/scenarios/test_tightening.py). Two pads of
-# F = 20 N hold F (mu w + 2 c) = 0.93 N m on this head by friction and form (lab/models/grip_hold.py,
-# docs/traps.md), so the running torque (0.3 N m) and the snug torque (0.6 N m) are below that and
-# the head seats and snugs before the grip gives way; the target is one a full grip (235 N:
-# 11 N m) could reach, ten times what this one holds.
+# Expected to FAIL (NOK): an M24 steel bolt to 10 N m with a weak grip, 30 N per pad. The pads
+# cannot transmit it: they slip, the target is never reached, and the report says NOK: grip
+# slipped, target torque not reached (tests/scenarios/test_tightening.py). Two pads of F hold
+# F (mu w + 2 c) on this head by friction and form (lab/models/grip_hold.py, docs/traps.md):
+# 1.40 N m at 30 N. The running torque (0.3 N m) and the snug torque (1.0 N m) are below that, so
+# the head seats and snugs before the grip gives way; the snug torque also stays clear of A7's
+# 0.6-0.7 N m at the start of the twist (a snug torque of 0.6 N m was taken for a drop there).
+# The target is one a full grip (235 N: 11 N m) could reach, seven times what this one holds.
 name: bolt_m24_torque_weak_grip
-description: M24 steel bolt to 10 N m with a 20 N grip; the pads slip (expected NOK)
+description: M24 steel bolt to 10 N m with a 30 N grip; the pads slip (expected NOK)
 seed: 26
 
 object:
@@ -25,7 +26,7 @@ task:
     position_m: [-0.40, 0.35, 0.52]
 
 grasp:
-  force_n: 20                      # the 2F-85's least force
+  force_n: 30                      # weak: the pads hold 1.4 N m
 
 demonstrator:
   twist_count: 4                   # the failure is in physics, not learning: fewer demonstrations
@@ -35,7 +36,7 @@ tightening:
   target_torque_nm: 10.0
   joint: hard
   seat_deg: 150
-  snug_torque_nm: 0.6
+  snug_torque_nm: 1.0
 
 expect:
   passed: false
