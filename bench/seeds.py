@@ -34,24 +34,43 @@ def _init() -> None:
 
 
 def _one(file: str, seed: int) -> dict[str, Any]:
-    """Run one scenario file under ``seed``; the verdict and the retiming of the run."""
-    from lab.pipeline import run_scenario
-    from lab.scenario import load_scenario
+    """Run one scenario file under ``seed``; the verdict and the retiming of the run.
 
-    scenario = load_scenario(file, seed=seed)
+    ``executed`` says whether the physics ran (False: refused before it, with the reasons in
+    ``failures``); a file the lab refuses as bad input (``lab run`` exit 2) is a row with its
+    one-line message in ``bad_input`` and the file's stem as its name.
+    """
+    from lab.pipeline import run_scenario
+    from lab.scenario import ScenarioError, load_scenario
+
+    try:
+        scenario = load_scenario(file, seed=seed)
+    except ScenarioError as exc:
+        name = Path(file).stem
+        return {
+            "scenario": name,
+            "seed": seed,
+            "passed": False,
+            "executed": False,
+            "failures": [],
+            "retimed": {},
+            "bugs": [],
+            "bad_input": str(exc),
+        }
     out = run_scenario(scenario, scenario_file=file, out_dir=None, record=False)
     ex = out.report.get("execution") or {}
     return {
         "scenario": scenario.name,
         "seed": seed,
         "passed": out.passed,
+        "executed": bool(ex.get("executed")),
         "failures": list(out.report.get("failures", [])),
         "retimed": dict(ex.get("retimed") or {}),
         "bugs": list(out.bugs),
     }
 
 
-def _seeds(text: str) -> list[int]:
+def parse_seeds(text: str) -> list[int]:
     """``1-20`` or ``1,4,9`` -> the seeds."""
     out: list[int] = []
     for part in text.split(","):
@@ -68,7 +87,8 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
         s["runs"] += 1
         s["passed"] += int(r["passed"])
         if not r["passed"]:
-            s["failures"][str(r["seed"])] = r["failures"] + r["bugs"]
+            bad = [f"bad input: {r['bad_input']}"] if r.get("bad_input") else []
+            s["failures"][str(r["seed"])] = r["failures"] + r["bugs"] + bad
         for phase, f in r["retimed"].items():
             s["retimed"][phase] = max(s["retimed"].get(phase, 0.0), float(f))
     for s in out.values():
@@ -76,18 +96,26 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
     return out
 
 
-def _run(args: argparse.Namespace) -> list[dict[str, Any]]:
-    files = args.scenarios or sorted(str(f) for f in (REPO / "scenarios").glob("*.yaml"))
+def run_rows(
+    files: list[str], seeds: list[int], jobs: int, log: Path | None = None
+) -> list[dict[str, Any]]:
+    """Every (file, seed) pair in a spawn pool of ``jobs``, seed by seed; the rows of
+    :func:`_one`, each appended to ``log`` (JSON lines) as it finishes."""
     ctx = mp.get_context("spawn")
     rows: list[dict[str, Any]] = []
-    with ProcessPoolExecutor(args.jobs, mp_context=ctx, initializer=_init) as pool:
-        futures = [pool.submit(_one, f, s) for s in _seeds(args.seeds) for f in files]
+    with ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_init) as pool:
+        futures = [pool.submit(_one, f, s) for s in seeds for f in files]
         for fut in as_completed(futures):
             rows.append(fut.result())
-            if args.log is not None:
-                with args.log.open("a") as fh:
+            if log is not None:
+                with log.open("a") as fh:
                     fh.write(json.dumps(rows[-1], ensure_ascii=False) + "\n")
     return rows
+
+
+def _run(args: argparse.Namespace) -> list[dict[str, Any]]:
+    files = args.scenarios or sorted(str(f) for f in (REPO / "scenarios").glob("*.yaml"))
+    return run_rows(files, parse_seeds(args.seeds), args.jobs, args.log)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -213,6 +213,7 @@ def twist(
         tau = seg.t0 + span * (float(min_jerk(np.array(s))) if warp else s)
         turn = profile.at(tau) - a0
         if run.grip is not None and k % every == 0:
+            run.refresh_stale_pad_contacts()  # the part turns with the pads: fresh normals
             g = run.grip
             slip = (g.psi - g.psi0) - (world.object_angle() - g.theta0)
         adv = adv_grip + lead * (turn - slip)

@@ -40,6 +40,10 @@ ARM_VELOCITY_GAIN = 1.0
 #: on the 720 deg bolt (2.3 deg), 0.1 passes all 40 with A6 at most 25 N m (40 = saturated at
 #: 0.3 on the tilted M20).
 TWIST_COMPLIANT_GAIN = 0.1
+#: A pad contact point whose normal lies more than this off the pad's face normal is stale
+#: [deg] (see :meth:`Runner.refresh_stale_pad_contacts`). A fresh point on a hex flat or a cap
+#: lies within ~1 deg of it; the check runs every trace sample (<= ~2 deg of turn apart).
+STALE_NORMAL_DEG = 3.0
 #: Clearance queries look this far [m]; farther counts as this value.
 CLEARANCE_RANGE_M = 0.5
 #: Joint states buffered before they are folded into the peaks.
@@ -104,6 +108,8 @@ class Runner:
     replay_wall: dict[str, float] = field(default_factory=dict)
     #: Contact solver iterations each phase ran with.
     solver_iterations: dict[str, int] = field(default_factory=dict)
+    #: Pad manifolds rebuilt because a contact normal had gone stale (diagnostic).
+    pad_refreshes: int = 0
     _log: list = field(default_factory=list)
     _k: int = 0
     _physics: float = 0.0
@@ -341,24 +347,58 @@ class Runner:
             out.append(float(sum(p[9] for p in pts)))
         return out[0], out[1]
 
-    def refresh_pad_contacts(self) -> None:
-        """Drop and rebuild the pad-part contact manifolds, without a physics step.
+    def refresh_pad_contacts(self, fingers: tuple[int, ...] | None = None) -> None:
+        """Drop and rebuild the pad-part contact manifolds (of ``fingers``, default both
+        pads), without a physics step.
 
-        Bullet's persistent manifold keeps each cached point's world normal when both bodies
-        rotate together, so while the gripped part turns, old points keep normals that are up
-        to the turned angle stale; on release such a point holds a pad shut (seen: 190 N on a
-        pad that was commanded open, dragging the arm). Toggling the pair's collision filter
-        and re-running collision detection leaves only fresh points. Done before opening
-        only: refreshing while gripping leaves a one-point manifold for a step, and a box tab
-        held by form then jumps by degrees (seen on the faucet).
+        Bullet's persistent manifold keeps each cached point's world normal while the point
+        stays put on both bodies, and a gripped part turning with the pads never moves a point
+        on either: old points keep normals that are up to the turned angle stale. On release
+        such a point holds a pad shut (seen: 190 N on a pad that was commanded open, dragging
+        the arm); while gripping, its normal force pushes the part sideways against the thread
+        (see :meth:`refresh_stale_pad_contacts`). Toggling the pair's collision filter and
+        re-running collision detection leaves only fresh points. A refreshed pad holds a
+        one-point manifold for a step, so both pads are refreshed together only before opening
+        (a box tab held by form then jumps by degrees if both are: seen on the faucet).
         """
         w = self.world
         for value in (0, 1):
-            for f in self.r.fingers:
+            for f in self.r.fingers if fingers is None else fingers:
                 pb.setCollisionFilterPair(
                     self.r.body, w.object_body, f, w.part_link, value, physicsClientId=self.c
                 )
             pb.performCollisionDetection(physicsClientId=self.c)
+
+    def refresh_stale_pad_contacts(self) -> int:
+        """Rebuild the manifold of each pad holding a stale contact point; how many were.
+
+        While the part turns in the grip, Bullet keeps a contact point's world normal from the
+        step it was found (:meth:`refresh_pad_contacts`), so after a turn of ``a`` a point
+        still carrying the grip force pushes the part with ``sin(a)`` of it sideways, across
+        the thread's axis, and the arm, held by its motors, fights the thread's joints through
+        the pads (seen: a 20 deg tilted M20 saturated A4 at 110 N m at 175 deg of turn, with
+        stale points 90 deg off carrying 40 N). A point whose normal is more than
+        ``STALE_NORMAL_DEG`` off its pad's face normal (the finger's closing axis) is stale;
+        only that pad is refreshed, the other keeps its manifold and the grip.
+        """
+        w, c, tol = self.world, self.c, math.cos(math.radians(STALE_NORMAL_DEG))
+        stale = []
+        for f in self.r.fingers:
+            xyzw = pb.getLinkState(self.r.body, f, physicsClientId=c)[5]
+            face = np.array(pb.getMatrixFromQuaternion(xyzw)).reshape(3, 3)[:, 1]
+            pts = pb.getContactPoints(
+                bodyA=self.r.body,
+                bodyB=w.object_body,
+                linkIndexA=f,
+                linkIndexB=w.part_link,
+                physicsClientId=c,
+            )
+            if any(abs(float(np.dot(p[7], face))) < tol for p in pts):
+                stale.append(f)
+        if stale:
+            self.refresh_pad_contacts(tuple(stale))
+            self.pad_refreshes += len(stale)
+        return len(stale)
 
     def start_grip(self) -> None:
         psi = self.tcp_yaw()
