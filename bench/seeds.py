@@ -59,11 +59,16 @@ def _one(file: str, seed: int) -> dict[str, Any]:
         }
     out = run_scenario(scenario, scenario_file=file, out_dir=None, record=False)
     ex = out.report.get("execution") or {}
+    peak, limit = ex.get("peak_joint_torque_nm"), ex.get("max_joint_torque_nm")
     return {
         "scenario": scenario.name,
         "seed": seed,
         "passed": out.passed,
         "executed": bool(ex.get("executed")),
+        # the largest executed joint torque as a fraction of its data-sheet limit
+        "torque_fraction": max(p / m for p, m in zip(peak, limit, strict=True))
+        if peak and limit
+        else None,
         "failures": list(out.report.get("failures", [])),
         "retimed": dict(ex.get("retimed") or {}),
         "bugs": list(out.bugs),

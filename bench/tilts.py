@@ -12,7 +12,9 @@ variants are written to a temporary folder and run by ``bench/seeds.py`` (every 
 each seed, spawn pool, JSON-lines log). The table gives per variant and seed how the run ended:
 passed; refused (the lab said why before any physics step, ``lab run`` exit 1); bad input (the
 file was refused on load, exit 2: e.g. a fixture the arm cannot reach); failed (executed and
-judged failed), with each distinct reason and the seeds it came under.
+judged failed), with each distinct reason and the seeds it came under; and the largest
+executed joint torque as a percentage of its data-sheet limit (how close the arm came to
+saturating a joint).
 """
 
 from __future__ import annotations
@@ -20,9 +22,9 @@ from __future__ import annotations
 import argparse
 import copy
 import json
+import re
 import sys
 import tempfile
-from collections import defaultdict
 from pathlib import Path
 from typing import Any
 
@@ -36,6 +38,8 @@ BASE = REPO / "scenarios" / "bolt_m20_tilted.yaml"
 #: rpy index and sign of each tilt axis (a tilt about the base +x is roll, about +y pitch).
 AXES = {"+x": (0, 1.0), "-x": (0, -1.0), "+y": (1, 1.0), "-y": (1, -1.0)}
 OUTCOMES = ("passed", "refused", "bad input", "failed")
+#: A reason is shown up to this many characters (the whole one is in the log).
+REASON_CHARS = 160
 
 
 def variant_name(tilt_deg: float, axis: str) -> str:
@@ -84,31 +88,45 @@ def outcome(row: dict[str, Any]) -> str:
     return "failed" if row.get("executed", True) else "refused"
 
 
+def _shape(reason: str) -> str:
+    """A reason with its numbers blanked: the same refusal under two seeds (other times,
+    other angles) counts once."""
+    return re.sub(r"\d+(\.\d+)?", "#", reason)
+
+
 def table(rows: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
-    """Per variant: the count of each outcome and each reason with the seeds it came under."""
+    """Per variant: the count of each outcome, the largest executed joint torque as a fraction
+    of its limit, and each reason (as first seen, up to ``REASON_CHARS``) with its seeds."""
     out: dict[str, dict[str, Any]] = {}
     for r in sorted(rows, key=lambda r: (r["scenario"], r["seed"])):
         v = out.setdefault(
-            r["scenario"], {"runs": 0, **dict.fromkeys(OUTCOMES, 0), "reasons": defaultdict(list)}
+            r["scenario"],
+            {"runs": 0, **dict.fromkeys(OUTCOMES, 0), "torque_pct": None, "reasons": {}},
         )
         kind = outcome(r)
         v["runs"] += 1
         v[kind] += 1
+        if r.get("torque_fraction") is not None:
+            pct = 100.0 * r["torque_fraction"]
+            v["torque_pct"] = max(v["torque_pct"] or 0.0, pct)
         reasons = [r["bad_input"]] if kind == "bad input" else [*r["failures"], *r["bugs"]]
         for reason in reasons:
-            v["reasons"][f"{kind}: {reason}"].append(r["seed"])
+            text = f"{kind}: {reason}"
+            v["reasons"].setdefault(_shape(text), [text[:REASON_CHARS], []])[1].append(r["seed"])
     for v in out.values():
-        v["reasons"] = dict(v["reasons"])
+        v["reasons"] = dict(v["reasons"].values())
     return out
 
 
 def format_table(summary: dict[str, dict[str, Any]]) -> str:
     """The summary as a fixed-width text table, reasons indented under their variant."""
     head = f"{'variant':14s} {'runs':>4s} " + " ".join(f"{k:>9s}" for k in OUTCOMES)
+    head += f" {'max torque':>10s}"
     lines = [head, "-" * len(head)]
     for name, v in sorted(summary.items()):
         counts = " ".join(f"{v[k]:>9d}" for k in OUTCOMES)
-        lines.append(f"{name:14s} {v['runs']:>4d} {counts}")
+        pct = "-" if v["torque_pct"] is None else f"{v['torque_pct']:.0f} %"
+        lines.append(f"{name:14s} {v['runs']:>4d} {counts} {pct:>10s}")
         for reason, seeds in v["reasons"].items():
             lines.append(f"    {reason}  [seeds {','.join(map(str, seeds))}]")
     return "\n".join(lines)
