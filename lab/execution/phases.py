@@ -50,7 +50,10 @@ STROKE_HOLD_S = 0.05
 #: they keep the runner's ``TWIST_COMPLIANT_GAIN``): see lab.execution.axis_compliance. With
 #: 0.1 on every axis, the tilted-fixture variants (15-30 deg about ±x, ±y) still fought the
 #: thread up to 85 % of a joint's torque limit and saturated A4 once in 150 runs; with 0.05
-#: across, all reachable ones pass seeds 1-10 (bench/tilts.py).
+#: across, all reachable ones pass seeds 1-10 (bench/tilts.py), the largest torque 97 % of a
+#: limit (30 deg about +x). What is left is along the axis (the pads slide ~0.2 mm along the
+#: flats and the stiff advance target pushes back); softening the advance as well halved the
+#: tilted M20's A2 peak in a first try, not yet measured over seeds.
 ACROSS_AXIS_GAIN = 0.05
 #: Time stretch of a regrasp segment's min-jerk warp (1.875 = min-jerk peak rate).
 WARP_STRETCH = 1.875

@@ -52,8 +52,14 @@ def test_the_weak_grip_is_nok_because_the_pads_slip(scenario_runs) -> None:
     assert any(x.startswith("target torque not reached") for x in t["reasons"]), t["reasons"]
     assert t["stopped_by"] in ("torque drop", "end of turn")
     # nothing else went wrong: the failures are the slip and what follows from it (the head
-    # let go at several N m at once, which can jolt the arm's drives to their limits)
-    allowed = ("tightening NOK: grip slipped", "tightening NOK: target torque not reached", "slip ")
+    # let go at several N m at once, which can jolt the arm's drives to their limits; or the
+    # pads let go before the joint was snug)
+    allowed = (
+        "tightening NOK: grip slipped",
+        "tightening NOK: target torque not reached",
+        "tightening NOK: never snug",
+        "slip ",
+    )
     jolt = re.compile(r"A[1-7] (torque .* \(saturated\)|speed .* data-sheet limit)")
     assert all(f.startswith(allowed) or jolt.match(f) for f in r["failures"]), r["failures"]
 
