@@ -34,7 +34,7 @@ from scipy.spatial.transform import Rotation
 
 from lab import report as rep
 from lab.check import check_candidates, select_candidate
-from lab.check.twist import TwistPlan
+from lab.check.twist import TwistPlan, profile_from_curve, taught_strokes
 from lab.demo.data import DemoSet
 from lab.demo.demonstrator import DemonstrationError, demonstrate
 from lab.execution import ExecutionPlan, execute, twist_plan
@@ -78,6 +78,7 @@ __all__ = [
     "StageFailed",
     "StageMissing",
     "checked_plan",
+    "checked_twist",
     "prepare_plans",
     "prepare_skill",
     "run_scenario",
@@ -349,17 +350,27 @@ def _execute(results: RunResults, world: World | None, ik: IKSolver) -> Any:
 
 
 def _execution_plan(results: RunResults, twist: TwistPlan | None) -> ExecutionPlan:
-    """The selected candidate and the transferred twist (with its check when already made)."""
+    """The selected candidate and the transferred twist (with its check when already made),
+    the learned stroke repeated as often as the task's turn needs."""
     assert results.checked is not None and results.plan is not None and results.skill
+    sc, twist_t = results.scenario, np.asarray(results.skill.twist.t)
     ck = results.checked.checks[results.checked.selection.method]
     return ExecutionPlan(
         approach_t=np.asarray(ck.t),
         approach_q=np.asarray(ck.q),
-        twist_t=np.asarray(results.skill.twist.t),
+        twist_t=twist_t,
         twist_T=results.plan.T_twist,
-        approach_goal=results.scenario.T_base_pregrasp()[:3, 3],
+        approach_goal=sc.T_base_pregrasp()[:3, 3],
         twist=twist,
+        strokes=taught_strokes(sc, profile_from_curve(sc, twist_t, results.plan.T_twist)),
     )
+
+
+def checked_twist(results: RunResults, world: World, ik: IKSolver) -> TwistPlan:
+    """The selected approach's twist check, made as :func:`lab.execution.execute` makes it
+    (``lab export`` re-plans with it; a prepared plan keeps it)."""
+    twist, _ = twist_plan(results.scenario, world, _execution_plan(results, None), ik)
+    return twist
 
 
 def _verdict(results: RunResults) -> list[str]:
@@ -424,7 +435,7 @@ def _prepared_plan(scenario: Scenario, skill: PreparedSkill, key: str) -> Prepar
         assert results.reach is not None and results.checked is not None and results.plan
         twist = None
         if results.checked.selection.method is not None:
-            twist, _ = twist_plan(scenario, world, _execution_plan(results, None), ik)
+            twist = checked_twist(results, world, ik)
     return PreparedPlan(key, results.plan, results.reach, results.checked, twist)
 
 

@@ -55,10 +55,10 @@ def stroke_count(scenario: Scenario) -> int:
 
 
 def taught_strokes(scenario: Scenario, learned: TwistProfile) -> int:
-    """How many times the executor repeats the learned stroke: :func:`stroke_count`, or more
+    """How many times the executor repeats a learned stroke: :func:`stroke_count`, or more
     when the demonstrations taught a shorter stroke (a teacher whose wrist had no room for
     the stroke turned in one stroke more; a user's recorded strokes), so that the strokes
-    together make the task's turn."""
+    together make the task's turn. ``learned``: :func:`profile_from_curve` of the stroke."""
     angle = abs(math.degrees(float(learned.angle[-1] - learned.angle[0])))
     taught = round(scenario.task.turn_deg / angle) if angle > 1.0 else 1
     return max(stroke_count(scenario), taught)
@@ -518,18 +518,20 @@ def check_twist(
     *,
     object_angle: float = 0.0,
     allow_regrasp: bool = True,
+    strokes: int | None = None,
 ) -> TwistPlan:
     """Check a learned twist curve for this scenario before anything is executed.
 
     ``twist_t (m,)`` s and ``twist_T (m,4,4)`` the transferred twist (TCP poses, base frame);
     ``q_pre (7,)`` rad the approach's last joint vector; ``object_angle`` rad the object's
     angle at the grip (0 for a world as built). ``allow_regrasp=False`` makes a turn beyond
-    A7's range a rejected plan instead of a regrasp plan.
+    A7's range a rejected plan instead of a regrasp plan. ``strokes``: how many times the
+    curve is repeated (default :func:`stroke_count`; a learned stroke: :func:`taught_strokes`).
     """
     learned = profile_from_curve(scenario, twist_t, twist_T)
     stroke = wrist_limited(learned, float(ik.robot.max_speed[6]))
     scale = float(stroke.t[-1] / learned.t[-1]) if learned.t[-1] > 0 else 1.0
-    strokes = taught_strokes(scenario, learned)
+    strokes = stroke_count(scenario) if strokes is None else strokes
     profile = repeated(stroke, strokes)
     segments, kin = plan_twist(
         scenario,

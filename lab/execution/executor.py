@@ -135,6 +135,7 @@ def twist_plan(
             np.asarray(plan.approach_q, dtype=float)[-1],
             object_angle=angle,
             allow_regrasp=plan.allow_regrasp,
+            strokes=plan.strokes,
         )
         return twist, time.perf_counter() - wall0
     finally:

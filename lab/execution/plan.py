@@ -24,7 +24,9 @@ class ExecutionPlan:
     is ``g`` of Eq. 11 (default: the scenario's pre-grasp position). ``twist`` is the twist's
     feasibility check (:func:`lab.check.twist.check_twist`); when it is None, ``execute`` runs
     that check itself before the first step (with ``allow_regrasp``: False makes a turn beyond
-    A7's range a rejected plan instead of a regrasp plan).
+    A7's range a rejected plan instead of a regrasp plan), repeating the twist ``strokes`` times
+    (default :func:`lab.check.twist.stroke_count`; a learned stroke is repeated
+    :func:`lab.check.twist.taught_strokes` times).
     """
 
     approach_t: np.ndarray
@@ -34,6 +36,7 @@ class ExecutionPlan:
     approach_goal: np.ndarray | None = None
     allow_regrasp: bool = True
     twist: TwistPlan | None = None
+    strokes: int | None = None
 
 
 def ideal_twist(

@@ -17,11 +17,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from lab import report as rep
 from lab.check.checker import CandidateCheck
-from lab.check.twist import TwistPlan, check_twist
+from lab.check.twist import TwistPlan
 from lab.report import sha256_file
 from lab.scenario import Scenario, ScenarioError, load_scenario, parse_scenario
 from lab.sim.objects import BodyGeometry
@@ -138,7 +136,7 @@ def mismatch(
 
 def replan(source: Source) -> Replanned:
     """Re-plan ``source`` (candidates, selection, twist check) and check it against its report."""
-    from lab.pipeline import StageFailed, checked_plan
+    from lab.pipeline import StageFailed, checked_plan, checked_twist
 
     sc = source.scenario
     try:
@@ -153,14 +151,7 @@ def replan(source: Source) -> Replanned:
                 )
             ck = results.checked.checks[method]
             angle = world.object_angle()
-            twist = check_twist(
-                sc,
-                ik,
-                np.asarray(results.skill.twist.t),
-                results.plan.T_twist,
-                np.asarray(ck.q)[-1],
-                object_angle=angle,
-            )
+            twist = checked_twist(results, world, ik)
             report = rep.skeleton(sc)
             rep.fill_plan(report, results.plan)
             rep.fill_check(report, results.checked)
