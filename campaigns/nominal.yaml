@@ -23,6 +23,7 @@ scenarios:                         # relative to this file's folder
   - ../scenarios/bolt_m24_soft_torque_angle.yaml
   - ../scenarios/bottle_cap_closing_torque.yaml
   - ../scenarios/bolt_m30_nylon_yawed.yaml
+  - ../scenarios/bolt_m20_tilted_y20.yaml
   # Left out: the scenarios that must fail (bolt_m24_weak_grip, bolt_m24_torque_weak_grip,
   # bolt_m20_steel_hooded); they say nothing about a skill's success rate.
 seeds: 20                          # a count (drawn from 'seed') or a list of seeds

@@ -12,7 +12,6 @@ import math
 import numpy as np
 
 from lab.check.twist import WRIST_SPEED_FRACTION, AxisKinematics, Segment, TwistProfile
-from lab.execution.axis_compliance import across_axis_projection
 from lab.execution.paths import JointPath, min_jerk, retime, trim_still_tail
 from lab.execution.tightening_stop import TighteningMonitor
 from lab.scenario import Scenario
@@ -46,15 +45,6 @@ FINGER_OPEN_SPEED_M_S = 0.1
 RELEASE_S = 0.35
 #: Hold at the end of each gripped stroke before the slip account closes [s].
 STROKE_HOLD_S = 0.05
-#: Position gain of A1..A6 across the object axis while the part turns (along and about it
-#: they keep the runner's ``TWIST_COMPLIANT_GAIN``): see lab.execution.axis_compliance. With
-#: 0.1 on every axis, the tilted-fixture variants (15-30 deg about ±x, ±y) still fought the
-#: thread up to 85 % of a joint's torque limit and saturated A4 once in 150 runs; with 0.05
-#: across, all reachable ones pass seeds 1-10 (bench/tilts.py), the largest torque 97 % of a
-#: limit (30 deg about +x). What is left is along the axis (the pads slide ~0.2 mm along the
-#: flats and the stiff advance target pushes back); softening the advance as well halved the
-#: tilted M20's A2 peak in a first try, not yet measured over seeds.
-ACROSS_AXIS_GAIN = 0.05
 #: Time stretch of a regrasp segment's min-jerk warp (1.875 = min-jerk peak rate).
 WARP_STRETCH = 1.875
 
@@ -207,13 +197,6 @@ def twist(
     A ``monitor`` (a tightening) reads A7's torque every control step and may stop the stroke
     there; the arm then holds that step's command. It also keeps the followed advance at the
     seat, where the head rests on the face.
-
-    Two things keep the arm from fighting the thread through the pads (which saturated A4 on
-    a tilted fixture): the pad contacts keep fresh normals while the part turns with them
-    (SAT features, and a rebuild for a round part: :class:`lab.sim.runner.Runner`); and every
-    step, the part of the arm's error that lies across the axis, where the thread holds the
-    part, is mostly forgiven by the target (``ACROSS_AXIS_GAIN``,
-    :mod:`lab.execution.axis_compliance`).
     """
     seated = None if monitor is None else monitor.solver_iterations
     run.begin("twist", seated or CONTACT_SOLVER_ITERATIONS)
@@ -223,29 +206,22 @@ def twist(
     span = seg.t1 - seg.t0
     duration = WARP_STRETCH * span if warp else span
     n = math.ceil(duration / run.dt)
-    R_obj = run.T_obj[:3, :3]
-    forgive = 1.0 - ACROSS_AXIS_GAIN / run.kp[0]  # A1..A6's gain in this phase
-    q_prev = q_plan_prev = q_grip
-    q_meas = run.r.arm_q()
+    q_prev = q_grip
     slip = turn = 0.0
     for k in range(n + 1):
         s = min((k + 1) * run.dt / duration, 1.0)
         tau = seg.t0 + span * (float(min_jerk(np.array(s))) if warp else s)
         turn = profile.at(tau) - a0
-        if k % every == 0:
-            P = forgive * across_axis_projection(run.tcp_jacobian(q_meas), R_obj)
         if run.grip is not None and k % every == 0:
             g = run.grip
             slip = (g.psi - g.psi0) - (world.object_angle() - g.theta0)
         adv = adv_grip + lead * (turn - slip)
         if monitor is not None:
             adv = monitor.limit_advance(adv)
-        q_plan = kin.q(adv, psi + turn)
-        q_cmd = q_plan - P @ (q_plan - q_meas)
-        run.command_arm(q_cmd, (q_plan - q_plan_prev) / run.dt)  # the plan's speed
-        q_prev, q_plan_prev = q_cmd, q_plan
+        q_cmd = kin.q(adv, psi + turn)
+        run.command_arm(q_cmd, (q_cmd - q_prev) / run.dt)
+        q_prev = q_cmd
         states = run.step()
-        q_meas = np.fromiter((x[0] for x in states), dtype=float, count=7)
         if monitor is not None and monitor.observe(states, world.thread):
             break
     hold(run, q_prev, STROKE_HOLD_S)

@@ -35,11 +35,10 @@ ARM_VELOCITY_GAIN = 1.0
 #: part's real axis ask for correcting speeds of the order of the advance itself, the two fight
 #: through the pads and A6 (or A4 on a tilted fixture) saturates. A compliant arm around a
 #: stiff turning joint is how a torque-sensing arm screws in impedance mode; the velocity
-#: feed-forward carries the motion. This is the gain along the axis and about it; across it
-#: the twist softens the arm further through its target (``lab.execution.axis_compliance``).
-#: Measured over seeds 1-10 of the 720 deg M24 (its first grip creeps most): 0.1 along and
-#: 0.05 across keeps every grip's slip at most 1.48 deg (2 deg allowed); 0.03 on every axis
-#: reached 1.95 deg.
+#: feed-forward carries the motion. Measured over seeds 1-10 of the 720 deg M24, the tilted
+#: M20, the steel M24 and the cap: 0.01 and 0.03 let the pads creep past the 2 deg allowance
+#: on the 720 deg bolt (2.3 deg), 0.1 passes all 40 with A6 at most 25 N m (40 = saturated at
+#: 0.3 on the tilted M20).
 TWIST_COMPLIANT_GAIN = 0.1
 #: While a round part (an implicit cylinder: no SAT polygon) is gripped, its pad contacts are
 #: rebuilt every this many steps. GJK adds one point per step and Bullet's persistent manifold
@@ -197,22 +196,6 @@ class Runner:
                 positionGain=0.2,
                 physicsClientId=self.c,
             )
-
-    def tcp_jacobian(self, q: np.ndarray) -> np.ndarray:
-        """The TCP's Jacobian (6, 7), linear rows over angular, in the base frame at arm joints
-        ``q`` (7,) rad (the TCP is fixed to the hand: the fingers do not enter)."""
-        r = self.r
-        n = len(r.arm) + len(r.fingers)
-        lin, ang = pb.calculateJacobian(
-            r.body,
-            r.tcp,
-            [0.0, 0.0, 0.0],
-            [*np.asarray(q, dtype=float).tolist(), *([0.0] * len(r.fingers))],
-            [0.0] * n,
-            [0.0] * n,
-            physicsClientId=self.c,
-        )
-        return np.vstack([np.asarray(lin)[:, :7], np.asarray(ang)[:, :7]])
 
     def finger_speeds(self) -> list[float]:
         """Current speed of each finger joint [m/s]."""
