@@ -39,7 +39,7 @@ from lab.check.limits import (
 )
 from lab.check.path_ik import ObstacleAvoidance, PathIK, solve_paths
 from lab.check.scene import build_scene
-from lab.learn.approach import DETOUR_SIDES
+from lab.learn.approach import VARIANTS
 from lab.models.robot import robot_description
 
 __all__ = ["CandidateCheck", "check_candidates", "resample_candidate"]
@@ -313,15 +313,16 @@ def _check_detours(
     q_start: np.ndarray | None,
     tool: set[str],
 ) -> dict[str, CandidateCheck]:
-    """A field whose own candidate is infeasible gets its detour variants (the same field
-    around the planning obstacles and a virtual copy beside each, so that it goes round one
-    chosen side; docs/method.md §Detour variants), side by side, each checked like a
-    candidate; the first feasible one stands for the method. A variant whose mean error is not
-    below the best feasible candidate's could never be selected and is not checked. A method
-    with no feasible variant keeps its own check, with the variants' reasons added."""
+    """A field whose own candidate is infeasible gets its variants (the same field around the
+    planning obstacles and a virtual copy beside each, so that it goes round one chosen side;
+    then the field with its strength scaled; docs/method.md §Detour variants), side by side,
+    each checked like a candidate; the first feasible one stands for the method. A variant
+    whose mean error is not below the best feasible candidate's could never be selected and is
+    not checked. A method with no feasible variant keeps its own check, with the variants'
+    reasons added."""
     out = dict(out)
     pending = {
-        m: list(DETOUR_SIDES)
+        m: list(VARIANTS)
         for m, c in candidates.items()
         if not out[m].feasible and getattr(c, "variants", None) is not None
     }
@@ -329,8 +330,9 @@ def _check_detours(
     while pending:
         best = min((c.error_m for c in out.values() if c.feasible), default=math.inf)
         batch: dict[str, Any] = {}
+        asked: dict[str, str] = {}
         for m in list(pending):
-            side = pending[m].pop(0)
+            side = asked[m] = pending[m].pop(0)
             v = candidates[m].variants.rollout(side)
             if v is None:
                 notes.setdefault(m, []).append(f"{side}: no room for the virtual copy")
@@ -352,7 +354,7 @@ def _check_detours(
                 notes.pop(m, None)
             else:
                 why = r.reasons[0] if r.reasons else "failed a check"
-                notes.setdefault(m, []).append(f"{r.planner.get('detour')}: {why}")
+                notes.setdefault(m, []).append(f"{asked[m]}: {why}")
     for m, parts in notes.items():
         if not out[m].feasible:
             reason = "detour variants infeasible too (" + "; ".join(parts) + ")"

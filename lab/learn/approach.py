@@ -25,6 +25,15 @@ DETOUR_SIDES: tuple[str, ...] = ("left", "right")
 #: the path, so no side choice makes them clear the arm (no point-field variant was feasible on
 #: the bench/obstacles.py failures where they were tried), and a 52-point rollout costs ~1 s.
 DETOUR_METHODS: tuple[str, ...] = ("volume_static", "volume_dynamic")
+#: After its detours, a volume field is tried with its strength scaled by these: a field can
+#: push the route out of the arm's reach, or not far enough from the obstacle, at the gain
+#: the scenario states (seen: an M30 behind the lamp at one seed, whose dynamic field left the
+#: reach at lam 10 and 5, and passed at 2.5 and at 20).
+GAIN_SCALES: tuple[float, ...] = (0.25, 2.0)
+#: The parameter that is each volume field's strength (the one a gain variant scales).
+STRENGTH: dict[str, str] = {"volume_static": "A", "volume_dynamic": "lam"}
+#: Every variant of a volume field the checker may ask for, in the order tried.
+VARIANTS: tuple[str, ...] = (*DETOUR_SIDES, *(f"gains x{k:g}" for k in GAIN_SCALES))
 
 
 @dataclass(frozen=True, eq=False)
@@ -105,8 +114,9 @@ def side_copies(
 
 @dataclass(frozen=True, eq=False)
 class DetourVariants:
-    """The detour variants of one field method (``DETOUR_SIDES``), rolled out when asked for:
-    most candidates are feasible as planned, and a rollout costs about 0.15 s."""
+    """The variants of one volume field (``VARIANTS``: its detours, then its strength scaled),
+    rolled out when asked for: most candidates are feasible as planned, and a rollout costs
+    about 0.15 s."""
 
     dmp: DMP
     method: str
@@ -119,17 +129,29 @@ class DetourVariants:
     reference: np.ndarray  # the ``none`` rollout up to tau, for the error
 
     def rollout(self, side: str) -> Candidate | None:
-        """The variant that goes round ``side`` (one of ``DETOUR_SIDES``), or None when no
-        virtual copy fits beside the obstacles (it would be the primary candidate again)."""
-        shapes = side_copies(self.obstacles, self.y0, self.goal, side)
-        if len(shapes) == len(self.obstacles):
-            return None
-        planner = {"detour": side, "virtual_copies": len(shapes) - len(self.obstacles)}
+        """The variant ``side`` (one of ``VARIANTS``): a detour that goes round that side, or
+        None when no virtual copy fits beside the obstacles (it would be the primary candidate
+        again); or the field with its strength scaled (``gains x<k>``)."""
+        params = dict(self.params)
+        if side in DETOUR_SIDES:
+            shapes = side_copies(self.obstacles, self.y0, self.goal, side)
+            if len(shapes) == len(self.obstacles):
+                return None
+            planner = {
+                "detour": side,
+                "variant": side,
+                "virtual_copies": len(shapes) - len(self.obstacles),
+            }
+        else:
+            shapes = self.obstacles
+            scale = GAIN_SCALES[VARIANTS.index(side) - len(DETOUR_SIDES)]
+            params[STRENGTH[self.method]] = float(params[STRENGTH[self.method]]) * scale
+            planner = {"variant": side, "gain_scale": scale}
         return _rollout(
             self.dmp,
             self.method,
             shapes,
-            self.params,
+            params,
             self.y0,
             self.goal,
             self.dt,

@@ -244,3 +244,29 @@ def test_volume_fields_carry_detour_variants_that_go_round_the_chosen_side():
         assert v.min_C > 0.0 and v.end_error_pct < 0.1  # clears the real box, reaches the goal
         near = np.abs(v.Y[:, 0] - 0.4) < 0.05  # beside the box: left of the route is +y
         assert sign * v.Y[near, 1].min() > 0.05, (m, side)
+
+
+def test_gain_variants_scale_the_volume_fields_strength_only():
+    """After its detours a volume field is tried with its strength (A, lam) scaled: the other
+    parameters, the obstacles and the goal stay; a stronger field bends the route further."""
+    from lab.learn.approach import DETOUR_SIDES, GAIN_SCALES, STRENGTH, VARIANTS
+
+    t = np.linspace(0.0, 2.0, 201)
+    s = t / t[-1]
+    start, goal = np.array([0.0, 0.0, 0.5]), np.array([0.8, 0.0, 0.5])
+    Y = start + (10 * s**3 - 15 * s**4 + 6 * s**5)[:, None] * (goal - start)
+    dmp = DMP(n_basis=50, K=1050.0).fit(t, Y)
+    ob = Superquadric([0.4, 0.02, 0.5], [0.08, 0.08, 0.08], [1, 1, 4])
+    cands = plan_candidates(dmp, start, goal, [ob], TABLE2, dt=0.002)
+    for m, key in STRENGTH.items():
+        base = cands[m]
+        detour = [base.variants.rollout(v) for v in VARIANTS[len(DETOUR_SIDES) :]]
+        for k, v in zip(GAIN_SCALES, detour, strict=True):
+            assert v.planner["variant"] == f"gains x{k:g}" and v.planner["gain_scale"] == k
+            assert v.planner["detour"] is None and "virtual_copies" not in v.planner
+            assert v.planner["gains"][key] == pytest.approx(k * TABLE2[m][key])
+            others = {p: x for p, x in v.planner["gains"].items() if p != key}
+            assert others == {p: x for p, x in TABLE2[m].items() if p != key}
+        weak, strong = detour
+        dev = [np.abs(c.Y[:, 1]).max() for c in (weak, base, strong)]
+        assert dev[0] < dev[1] < dev[2], (m, dev)
