@@ -151,9 +151,11 @@ def build_summary(campaign: Campaign, runs: list[RunSpec], cr: CampaignRun) -> d
             "runs_with_own_skill": len(fresh) - len(shared),
             "plans_prepared": cr.plans_prepared,
             "runs_on_shared_plan": sum(1 for x in rows if x["plan_reused"] and not x["resumed"]),
-            "note": "runs that differ only in the world (obstacles, friction, grip force) "
-            "share the demonstrations and the learned skill of their scenario and seed; "
-            "those that differ only in friction or grip force share its checked plan too",
+            "note": "runs whose scenarios differ only in the world (obstacles, frictions, "
+            "materials, grip, checks, expectations, potential fields; lab.stage_results."
+            "WORLD_KEYS) share the demonstrations and the learned skill of their seed, across "
+            "scenario files too; those that differ only in friction or grip force share the "
+            "checked plan as well",
         },
         "scenarios": per,
         "runs": rows,
