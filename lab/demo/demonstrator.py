@@ -336,7 +336,7 @@ def _plan_twist(kin: _Kinematics, ik: IKSolver, sc: Scenario) -> _Nominal:
     for strokes in range(first, first + MORE_STROKES + 1):
         for shift in _grip_shifts(sc):
             try:
-                nominal, _ = _plan_twist_at(kin, ik, sc, shift, strokes)
+                nominal = _plan_twist_at(kin, ik, sc, shift, strokes)
             except DemonstrationError as exc:
                 problem = problem or exc
                 continue
@@ -347,12 +347,12 @@ def _plan_twist(kin: _Kinematics, ik: IKSolver, sc: Scenario) -> _Nominal:
 
 def _plan_twist_at(
     kin: _Kinematics, ik: IKSolver, sc: Scenario, yaw_shift: float, strokes: int
-) -> tuple[_Nominal, float]:
+) -> _Nominal:
     """Wind A7 towards the limit it turns away from, then turn; pick the best-margin start.
 
     The stroke needs about its angle of A7; the start is chosen among the arm's branches
     (flips) with A7 nearest that limit, wound further in the null space, and the null-space
-    objective keeps winding during the turn. Returns the path and its smallest joint margin.
+    objective keeps winding during the turn. Returns the path (its joint margins checked).
     """
     route = _twist_route(sc, yaw_shift, strokes)
     P0, Q0 = route.pose(np.array([0.0]))
@@ -395,7 +395,7 @@ def _plan_twist_at(
     if best is None:
         raise DemonstrationError(sc.name, "twist", "no IK path along the turn")
     _check_plan(sc, "twist", best[0], best[1])
-    return _Nominal(route, np.linspace(0.0, 1.0, NOMINAL_POINTS), best[2]), best[0]
+    return _Nominal(route, np.linspace(0.0, 1.0, NOMINAL_POINTS), best[2])
 
 
 def _check_plan(sc: Scenario, phase: str, margin: float, err: float) -> None:

@@ -32,8 +32,9 @@ DETOUR_METHODS: tuple[str, ...] = ("volume_static", "volume_dynamic")
 GAIN_SCALES: tuple[float, ...] = (0.25, 2.0)
 #: The parameter that is each volume field's strength (the one a gain variant scales).
 STRENGTH: dict[str, str] = {"volume_static": "A", "volume_dynamic": "lam"}
-#: Every variant of a volume field the checker may ask for, in the order tried.
-VARIANTS: tuple[str, ...] = (*DETOUR_SIDES, *(f"gains x{k:g}" for k in GAIN_SCALES))
+#: The gain variants by name, and every variant the checker may ask for, in the order tried.
+GAIN_VARIANTS: dict[str, float] = {f"gains x{k:g}": k for k in GAIN_SCALES}
+VARIANTS: tuple[str, ...] = (*DETOUR_SIDES, *GAIN_VARIANTS)
 
 
 @dataclass(frozen=True, eq=False)
@@ -144,7 +145,7 @@ class DetourVariants:
             }
         else:
             shapes = self.obstacles
-            scale = GAIN_SCALES[VARIANTS.index(side) - len(DETOUR_SIDES)]
+            scale = GAIN_VARIANTS[side]
             params[STRENGTH[self.method]] = float(params[STRENGTH[self.method]]) * scale
             planner = {"variant": side, "gain_scale": scale}
         return _rollout(
