@@ -38,7 +38,10 @@ ARM_VELOCITY_GAIN = 1.0
 #: feed-forward carries the motion. Measured over seeds 1-10 of the 720 deg M24, the tilted
 #: M20, the steel M24 and the cap: 0.01 and 0.03 let the pads creep past the 2 deg allowance
 #: on the 720 deg bolt (2.3 deg), 0.1 passes all 40 with A6 at most 25 N m (40 = saturated at
-#: 0.3 on the tilted M20).
+#: 0.3 on the tilted M20). That was measured while stale pad normals still added grip (see
+#: ``ROUND_PART_REFRESH_EVERY``); with fresh contacts a cap on a fixture tilted 15 deg about x
+#: slips 4.3 deg at 0.1 and 1.3 deg at 0.05 (the tilted M20 then 1.34 instead of 0.92 deg),
+#: single runs, not yet a seed sweep.
 TWIST_COMPLIANT_GAIN = 0.1
 #: While a round part (an implicit cylinder: no SAT polygon) is gripped, its pad contacts are
 #: rebuilt every this many steps. GJK adds one point per step and Bullet's persistent manifold
