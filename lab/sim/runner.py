@@ -23,7 +23,7 @@ import pybullet as pb
 
 from lab.measurements import PHASES, Trace
 from lab.models.grasp import tcp_yaw_in_object
-from lab.sim.world import World
+from lab.sim.world import World, is_round_part
 
 #: Arm position-motor gains (velocity motor: v* = kp (q_t - q)/dt + kd (v_t - v)); 0.3 tracks a
 #: feed-forward path to ~0.02° at data-sheet speeds without ringing against contacts.
@@ -134,9 +134,8 @@ class Runner:
         self.clearance = {name: math.inf for name in w.obstacles}
         self._obstacle_names = {b: n for n, b in w.obstacles.items()}
         self._rows = {k: [] for k in TRACE_KEYS}
-        shape = pb.getCollisionShapeData(w.object_body, w.part_link, physicsClientId=self.c)
         #: Rebuild the pad contacts while gripping (a part SAT cannot clip: not box, not mesh).
-        self.refresh_while_gripped = shape[0][2] not in (pb.GEOM_BOX, pb.GEOM_MESH)
+        self.refresh_while_gripped = is_round_part(self.c, w.object_body, w.part_link)
         self.theta_start = w.object_angle()
         self.adv_start = w.object_advance()
         self._wall0 = time.perf_counter()

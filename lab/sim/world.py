@@ -229,6 +229,33 @@ def build_world(
         return _build(scenario, client, Path(tmp), with_obstacles, solver_iterations)
 
 
+def is_round_part(client: int, body: int, link: int) -> bool:
+    """True for a part held by friction alone on an implicit round shape (a cap's cylinder):
+    not a box or mesh, so SAT cannot clip its pad contacts afresh every step."""
+    shape = pb.getCollisionShapeData(body, link, physicsClientId=client)
+    return shape[0][2] not in (pb.GEOM_BOX, pb.GEOM_MESH)
+
+
+def _anchor_round_part_friction(robot: RobotModel, obj: ObjectBodies, client: int) -> None:
+    """Static friction that holds, not creeps, between the pads and a round part.
+
+    Bullet solves friction on velocities alone, so a sticking contact still drifts by the
+    solver's residual every step, and a round part's pad contacts, rebuilt while it is gripped
+    (``lab.sim.runner.ROUND_PART_REFRESH_EVERY``), start each rebuild from where the drift
+    left them. A friction anchor keeps a contact's touching points and pulls them back
+    together within the same Coulomb bound (docs/traps.md, friction creep). Seen without it:
+    a cap ran 0.6 deg ahead of the hand in every grip (3 deg over five grips of a 1080 deg
+    turn), and a cap on a fixture tilted 15 deg slipped 4.3 deg (0.9 deg with it). Only round
+    parts: on SAT-clipped faces (hex, tab) the anchor pulls across the clipped polygon and
+    locked a hex at 60 N with 350 N on a pad.
+    """
+    if not is_round_part(client, obj.body, obj.part_link):
+        return
+    pb.changeDynamics(obj.body, obj.part_link, frictionAnchor=1, physicsClientId=client)
+    for finger in robot.fingers:
+        pb.changeDynamics(robot.body, finger, frictionAnchor=1, physicsClientId=client)
+
+
 def _screw_thread(scenario: Scenario, obj: ObjectBodies, client: int) -> ScrewThread:
     """The turn/advance coupling of the loaded object, with the kind's end stop if it has one."""
     return ScrewThread(
@@ -294,6 +321,7 @@ def _build(
         names[(s.body, -1)] = s.name
         geometry.append(s.geometry)
 
+    _anchor_round_part_friction(robot, obj, client)
     thread = _screw_thread(scenario, obj, client)
     world = World(
         client=client,
