@@ -97,6 +97,9 @@ class StageFailed(Exception):
         self.stage = stage
         self.reason = reason
 
+    def __reduce__(self) -> tuple:
+        return type(self), (self.stage, self.reason)
+
 
 class OutputError(OSError):
     """The report or its log could not be written (e.g. a full disk): one line, exit 1."""

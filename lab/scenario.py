@@ -63,6 +63,10 @@ class ScenarioError(ValueError):
         where = f"{self.file}: {path}" if path else self.file
         super().__init__(f"{where}: {problem}")
 
+    def __reduce__(self) -> tuple:
+        # An exception is unpickled as ``cls(*args)``; these take three (process pools).
+        return type(self), (self.file, self.path, self.problem)
+
 
 class _Problem(ValueError):
     """A cross-field error raised inside a validator, with the key path it concerns (relative
@@ -72,6 +76,9 @@ class _Problem(ValueError):
         self.path = path
         self.problem = problem
         super().__init__(problem)
+
+    def __reduce__(self) -> tuple:
+        return type(self), (self.path, self.problem)
 
 
 class _Model(BaseModel):

@@ -54,6 +54,9 @@ class DocumentError(ValueError):
         self.problem = problem
         super().__init__(f"{key_path}: {problem}" if key_path else problem)
 
+    def __reduce__(self) -> tuple:
+        return type(self), (self.key_path, self.problem)
+
 
 def shorten(value: Any, limit: int = SHOWN_CHARS) -> str:
     """``repr(value)`` cut to about ``limit`` characters, with the full length said."""

@@ -68,6 +68,9 @@ class DemonstrationError(ValueError):
         self.scenario, self.phase, self.problem = scenario, phase, problem
         super().__init__(f"{scenario}: {phase} demonstration: {problem}")
 
+    def __reduce__(self) -> tuple:
+        return type(self), (self.scenario, self.phase, self.problem)
+
 
 # --------------------------------------------------------------------------------------------
 # Poses of the teaching task (pure geometry)

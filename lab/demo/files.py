@@ -152,6 +152,9 @@ class DemoFileError(ValueError):
         where = f"{self.file}: row {row}" if row is not None else self.file
         super().__init__(f"{where}: {problem}")
 
+    def __reduce__(self) -> tuple:
+        return type(self), (self.file, self.row, self.problem)
+
 
 def _show(value: Any, limit: int = SHOW_CHARS) -> str:
     """``repr`` of a value, cut to ``limit`` characters (one line: repr escapes newlines)."""

@@ -36,6 +36,9 @@ class NpzError(ValueError):
         self.expected = expected
         super().__init__(f"{key}: got {got}; expected {expected}")
 
+    def __reduce__(self) -> tuple:
+        return type(self), (self.key, self.got, self.expected)
+
 
 @dataclass(frozen=True)
 class MemberHeader:

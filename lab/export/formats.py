@@ -37,6 +37,9 @@ class TrajectoryFileError(ValueError):
             f"{Path(file).name}: {where}: {problem}" if where else f"{file}: {problem}"
         )
 
+    def __reduce__(self) -> tuple:
+        return type(self), (self.file, self.where, self.problem)
+
 
 def _num(x: float) -> str:
     return f"{float(x):.{DECIMALS}f}"
