@@ -38,18 +38,22 @@ ARM_VELOCITY_GAIN = 1.0
 #: feed-forward carries the motion. Measured over seeds 1-10 of the 720 deg M24, the tilted
 #: M20, the steel M24 and the cap: 0.01 and 0.03 let the pads creep past the 2 deg allowance
 #: on the 720 deg bolt (2.3 deg), 0.1 passes all 40 with A6 at most 25 N m (40 = saturated at
-#: 0.3 on the tilted M20). That was measured while stale pad normals still added grip (see
-#: ``ROUND_PART_REFRESH_EVERY``); with fresh contacts a cap on a fixture tilted 15 deg about x
-#: slips 4.3 deg at 0.1 and 1.3 deg at 0.05 (the tilted M20 then 1.34 instead of 0.92 deg),
-#: single runs, not yet a seed sweep.
+#: 0.3 on the tilted M20). A softer arm is not the cure for a slipping cap on a tilted fixture:
+#: 0.05 still let the free-yaw cap tilted 20 deg slip 2.4-2.6 deg in 4 of 5 seeds; the creep
+#: was the contacts' (``ROUND_PART_REFRESH_DEG``, lab.sim.world friction anchors).
 TWIST_COMPLIANT_GAIN = 0.1
 #: While a round part (an implicit cylinder: no SAT polygon) is gripped, its pad contacts are
-#: rebuilt every this many steps. GJK adds one point per step and Bullet's persistent manifold
-#: keeps every cached point's world normal while pads and part turn together: stale normals,
-#: up to 90 deg off the pad axis, then lock the cap against the pads (seen: 46 N on a pad
-#: commanded 20 N, 1.0 N m held against a Coulomb bound of 0.50 N m). Every 8 steps (~5 deg of
-#: turn at A7's twist speed) the pads read the commanded force and the cap holds its bound.
-ROUND_PART_REFRESH_EVERY = 8
+#: rebuilt each time it has turned this far [deg] since the last rebuild. GJK adds one point
+#: per step and Bullet's persistent manifold keeps every cached point's world normal while
+#: pads and part turn together: stale normals, up to 90 deg off the pad axis, then lock the
+#: cap against the pads (seen: 46 N on a pad commanded 20 N, 1.0 N m held against a Coulomb
+#: bound of 0.50 N m). A normal goes stale by the angle turned, so the rebuild goes by angle:
+#: loaded normals stay within 1.7 deg of the pad axis and the cap holds its bound. Every
+#: rebuild also starts the contacts' friction afresh, and rebuilding on a step count (every 8
+#: steps) did so hundreds of times while the wrist crept through the slow start and end of a
+#: stroke: the cap ran 0.3-0.6 deg ahead of the hand in every grip (3 deg over a 1080 deg cap
+#: turn in five grips); by angle it turns its stroke within 0.01 deg.
+ROUND_PART_REFRESH_DEG = 1.5
 #: Clearance queries look this far [m]; farther counts as this value.
 CLEARANCE_RANGE_M = 0.5
 #: Joint states buffered before they are folded into the peaks.
@@ -119,6 +123,7 @@ class Runner:
     _physics: float = 0.0
     _raw: list = field(default_factory=list)
     _arm_cmd: tuple = (None, None)
+    _refreshed_at: float = 0.0
     _nearest_link: dict[int, int | None] = field(default_factory=dict)
     _rows: dict[str, list] = field(default_factory=dict)
 
@@ -318,12 +323,11 @@ class Runner:
         Per step only the raw states are kept (a list append); speeds, torques and positions
         are folded into the peaks and the joint range per block of steps (``_reduce``).
         """
-        if (
-            self.grip is not None
-            and self.refresh_while_gripped
-            and self._k % ROUND_PART_REFRESH_EVERY == 0
-        ):
-            self.refresh_pad_contacts()
+        if self.grip is not None and self.refresh_while_gripped:
+            angle = self.world.object_angle()
+            if abs(angle - self._refreshed_at) >= math.radians(ROUND_PART_REFRESH_DEG):
+                self.refresh_pad_contacts()
+                self._refreshed_at = angle
         t0 = time.perf_counter()
         self.world.step()
         self._physics += time.perf_counter() - t0
@@ -367,7 +371,7 @@ class Runner:
         to the turned angle stale; on release such a point holds a pad shut (seen: 190 N on a
         pad that was commanded open, dragging the arm). Toggling the pair's collision filter
         and re-running collision detection leaves only fresh points. Done before opening,
-        and every ``ROUND_PART_REFRESH_EVERY`` steps while a round part is gripped (a hex
+        and every ``ROUND_PART_REFRESH_DEG`` of turn while a round part is gripped (a hex
         head or a tab is clipped afresh every step by SAT, lab.sim.world; without SAT a
         refresh left a box tab a one-point manifold for a step and it jumped by degrees).
         """
@@ -380,6 +384,7 @@ class Runner:
             pb.performCollisionDetection(physicsClientId=self.c)
 
     def start_grip(self) -> None:
+        self._refreshed_at = self.world.object_angle()
         psi = self.tcp_yaw()
         self.grip = GripState(psi, self.world.object_angle(), psi, psi)
 

@@ -240,14 +240,14 @@ def _anchor_round_part_friction(robot: RobotModel, obj: ObjectBodies, client: in
     """Static friction that holds, not creeps, between the pads and a round part.
 
     Bullet solves friction on velocities alone, so a sticking contact still drifts by the
-    solver's residual every step, and a round part's pad contacts, rebuilt while it is gripped
-    (``lab.sim.runner.ROUND_PART_REFRESH_EVERY``), start each rebuild from where the drift
-    left them. A friction anchor keeps a contact's touching points and pulls them back
-    together within the same Coulomb bound (docs/traps.md, friction creep). Seen without it:
-    a cap ran 0.6 deg ahead of the hand in every grip (3 deg over five grips of a 1080 deg
-    turn), and a cap on a fixture tilted 15 deg slipped 4.3 deg (0.9 deg with it). Only round
-    parts: on SAT-clipped faces (hex, tab) the anchor pulls across the clipped polygon and
-    locked a hex at 60 N with 350 N on a pad.
+    solver's residual every step; a cap held by friction alone, with the arm and a tilted
+    thread pulling at it, crept out of the pads. A friction anchor keeps a contact's touching
+    points and pulls them back together, within the same Coulomb bound (docs/traps.md,
+    friction creep). Seen without it: a cap on a fixture tilted 15 deg about x slipped 2.2 deg
+    per grip, the free-yaw cap tilted 20 deg about y 2.6 deg (0.4 and 1.2 deg with it); held at
+    0.95 of its Coulomb bound a cap crept 5.1 deg over a 90 deg turn (1.6 deg with it). Only
+    round parts: on SAT-clipped faces (hex, tab) the anchor pulls across the clipped polygon
+    and locked a hex at 60 N with 350 N on a pad.
     """
     if not is_round_part(client, obj.body, obj.part_link):
         return

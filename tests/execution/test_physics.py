@@ -87,14 +87,20 @@ def test_weak_grip_on_a_round_head_slips_and_the_verdict_says_so(ik: IKSolver) -
 
 @pytest.mark.parametrize(
     ("fraction", "slip_below"),
-    [(0.6, 0.5), (0.9, 2.0), (1.1, None)],
-    ids=["0.6-coulomb-holds", "0.9-coulomb-creeps-within-the-allowance", "1.1-slips"],
+    [(0.6, 0.5), (0.9, 2.0), (0.95, 2.0), (1.1, None)],
+    ids=[
+        "0.6-coulomb-holds",
+        "0.9-coulomb-creeps-within-the-allowance",
+        "0.95-coulomb-creeps-within-the-allowance",
+        "1.1-slips",
+    ],
 )
 def test_slip_border_follows_coulomb(ik: IKSolver, fraction: float, slip_below) -> None:
     """A round cap held by 20 N pads against a thread torque of a fraction of Coulomb's bound
     2 mu F r. Well below it the grip holds; near it the pads creep (the arm is compliant around
     the turning A7 while the part turns, so the grip is not held stiffly on the axis) but stay
-    within the verdict's 2 deg allowance; past it they slip grossly."""
+    within the verdict's 2 deg allowance; past it they slip grossly. At 0.95 the friction
+    anchors decide it: without them the pads crept 5.1 deg (lab.sim.world)."""
     weak = scenario("bottle_cap", grasp={"force_n": 20.0})
     sc = scenario(
         "bottle_cap",
