@@ -24,6 +24,8 @@ scenarios:                         # relative to this file's folder
   - ../scenarios/bottle_cap_closing_torque.yaml
   - ../scenarios/bolt_m30_nylon_yawed.yaml
   - ../scenarios/bolt_m20_tilted_y20.yaml
+  - ../scenarios/bottle_cap_tilted.yaml
+  - ../scenarios/bottle_cap_three_turns.yaml
   # Left out: the scenarios that must fail (bolt_m24_weak_grip, bolt_m24_torque_weak_grip,
   # bolt_m20_steel_hooded); they say nothing about a skill's success rate.
 seeds: 20                          # a count (drawn from 'seed') or a list of seeds
@@ -32,7 +34,7 @@ perturbations: {}                  # none: every run is a nominal run
 plan: {kind: grid}
 
 budget:
-  max_runs: 400                    # a plan with more runs is refused
+  max_runs: 450                    # a plan with more runs is refused
   max_wall_s: null                 # no run starts after this many seconds (null: no limit)
 
 record: failures                   # keep the Rerun recording of failed runs only (all | none)
