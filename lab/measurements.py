@@ -62,6 +62,8 @@ class TighteningFigures:
     clamp_force_from_torque_n: float
     stopped_by: str
     coulomb_bound_nm: float
+    #: Friction plus form, ``F (mu w + 2 c)`` (lab.models.grip_hold): what the pads hold.
+    grip_hold_nm: float
     grip_slip_deg: float
     slip_max_deg: float
     trace_angle_deg: np.ndarray = field(default_factory=lambda: np.zeros(0))

@@ -32,13 +32,21 @@ def _window(w: tuple[float, float]) -> str:
     return f"[{w[0]:.2f}, {w[1]:.2f}]"
 
 
+def _grip_bound(tf: TighteningFigures) -> str:
+    """What the pads hold, in words: friction alone for a round part, else friction and form."""
+    coulomb = f"2 mu F r = {tf.coulomb_bound_nm:.2f} N m"
+    if tf.grip_hold_nm <= tf.coulomb_bound_nm * (1.0 + 1e-9):
+        return f"the pads' Coulomb bound {coulomb}"
+    return (
+        f"what the pads hold by friction and form, F (mu w + 2 c) = {tf.grip_hold_nm:.2f} N m "
+        f"(friction alone {coulomb})"
+    )
+
+
 def tightening_reasons(tf: TighteningFigures) -> list[str]:
     """Why the joint is NOK (empty: OK). ``angle`` strategy: only the grip is judged here."""
     out: list[str] = []
-    bound = (
-        f"peak torque {tf.peak_torque_nm:.2f} N m against the pads' Coulomb bound "
-        f"2 mu F r = {tf.coulomb_bound_nm:.2f} N m"
-    )
+    bound = f"peak torque {tf.peak_torque_nm:.2f} N m against " + _grip_bound(tf)
     if not tf.grip_slip_deg <= tf.slip_max_deg:
         out.append(
             f"grip slipped: {tf.grip_slip_deg:.2f} deg > {tf.slip_max_deg:g} deg while "
@@ -140,6 +148,7 @@ def tightening_block(tf: TighteningFigures | None) -> dict[str, Any] | None:
         "clamp_force_from_torque_n": _num(tf.clamp_force_from_torque_n),
         "stopped_by": tf.stopped_by,
         "coulomb_bound_nm": tf.coulomb_bound_nm,
+        "grip_hold_nm": tf.grip_hold_nm,
         "grip_slip_deg": _num(tf.grip_slip_deg),
         "trace": {
             "samples": int(a.size),

@@ -33,6 +33,7 @@ OK = TighteningFigures(
     clamp_force_from_torque_n=924.0,
     stopped_by="torque",
     coulomb_bound_nm=4.3,
+    grip_hold_nm=7.7,
     grip_slip_deg=0.1,
     slip_max_deg=2.0,
     trace_angle_deg=ANGLE,
@@ -52,7 +53,11 @@ def _reasons(**change: object) -> list[str]:
 
 def test_each_nok_reason() -> None:
     slipped = _reasons(grip_slip_deg=30.0, stopped_by="end of turn", peak_torque_nm=2.0)
-    assert slipped[0].startswith("grip slipped") and "Coulomb bound" in slipped[0]
+    assert slipped[0].startswith("grip slipped")
+    assert "friction and form, F (mu w + 2 c) = 7.70 N m" in slipped[0]
+    assert "(friction alone 2 mu F r = 4.30 N m)" in slipped[0]
+    round_part = _reasons(grip_slip_deg=30.0, grip_hold_nm=4.3)
+    assert "the pads' Coulomb bound 2 mu F r = 4.30 N m" in round_part[0]
     assert slipped[1].startswith("target torque not reached")
     assert len(slipped) == 2  # no window verdict on a torque that was never a stop
     let_go = _reasons(stopped_by="torque drop", final_torque_nm=1.0, peak_torque_nm=3.0)

@@ -1,5 +1,5 @@
 """The tightening's figures from what the monitor read: snug point, final torque and angle,
-clamp force, the measured torque rate and the grip's Coulomb bound (docs/tightening.md)."""
+clamp force, the measured torque rate and what the grip holds (docs/tightening.md)."""
 
 from __future__ import annotations
 
@@ -7,26 +7,16 @@ import math
 
 import numpy as np
 
-from lab import catalog
 from lab.execution.tightening_stop import TighteningMonitor
 from lab.measurements import TighteningFigures
-from lab.models.objects import object_model
+from lab.models.grip_hold import coulomb_torque_nm, holding_torque_nm
 from lab.scenario import Scenario
 from lab.sim.world import World
-from lab.tightening import PAD_FRICTION, clamp_force_n
+from lab.tightening import clamp_force_n
 
 #: The torque rate is fitted where the measured torque is between these shares of its rise from
 #: the running torque to its peak: away from the knee at the seat and from the stop.
 RATE_FIT_SHARES = (0.2, 0.9)
-
-
-def coulomb_bound_nm(scenario: Scenario, grip_force_n: float) -> float:
-    """What two pads pressing ``grip_force_n`` each hold by friction alone: ``2 mu F r`` [N m],
-    ``mu`` the pad's and the part's friction multiplied (PyBullet's rule), ``r`` half the width
-    between the pads (a hex head's flats also hold by form, so it holds somewhat more)."""
-    mu = PAD_FRICTION * catalog.MATERIALS[scenario.object.material].friction
-    r = object_model(scenario).grip_width_m / 2.0
-    return 2.0 * mu * grip_force_n * r
 
 
 def measured_rate(angle_deg: np.ndarray, torque_nm: np.ndarray, prevailing: float) -> float | None:
@@ -86,7 +76,8 @@ def tightening_figures(
         clamp_force_n=world.thread.clamp_force_n(),
         clamp_force_from_torque_n=clamp_force_n(final_torque, prevailing, k, geo.diameter),
         stopped_by=monitor.stopped_by,
-        coulomb_bound_nm=coulomb_bound_nm(scenario, grip_force_n),
+        coulomb_bound_nm=coulomb_torque_nm(scenario, grip_force_n),
+        grip_hold_nm=holding_torque_nm(scenario, grip_force_n),
         grip_slip_deg=grip_slip_deg,
         slip_max_deg=float(scenario.expect.slip_max_deg),
         trace_angle_deg=angle,

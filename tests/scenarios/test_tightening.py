@@ -52,6 +52,8 @@ def test_the_weak_grip_is_nok_because_the_pads_slip(scenario_runs) -> None:
     # what let go is what friction and the hex's form hold (lab/models/grip_hold.py)
     holding = holding_torque_nm(sc, sc.grasp.force_n)
     assert 0.9 * holding < t["peak_torque_nm"] < 1.4 * holding
+    assert t["grip_hold_nm"] == pytest.approx(holding)
+    assert f"F (mu w + 2 c) = {holding:.2f} N m" in " ".join(t["reasons"]), t["reasons"]
     assert any(x.startswith("grip slipped") for x in t["reasons"]), t["reasons"]
     assert any(x.startswith("target torque not reached") for x in t["reasons"]), t["reasons"]
     assert t["stopped_by"] in ("torque drop", "end of turn")
