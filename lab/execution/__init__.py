@@ -7,7 +7,8 @@ grip force. The twist's feasibility (A1..A7 ranges, the regrasp split, the end s
 before physics by ``lab.check.twist``; this package executes what it is given, one function per
 phase (``phases``: approach, settle, descend, close, twist, release, turn_back, regrip, retract),
 and talks to PyBullet only through ``lab.sim.runner.Runner``. What it measured is plain data in
-``lab.measurements``.
+``lab.measurements``, turned into the report's figures by ``run_figures`` (shared with
+``playback``, which plays a trajectory file).
 
 Entry points: :class:`ExecutionPlan`, :func:`execute` (an :class:`Execution`), and
 `twist_plan` (the twist check ``execute`` would run), and

@@ -11,15 +11,20 @@ import numpy as np
 from lab.check.twist import TwistPlan, TwistProfile, check_twist
 from lab.execution import phases
 from lab.execution.plan import ExecutionPlan
+from lab.execution.run_figures import (
+    GripSpan,
+    Measured,
+    execution_figures,
+    grip_figures,
+)
 from lab.execution.tightening_figures import tightening_figures
 from lab.execution.tightening_stop import TighteningMonitor
-from lab.measurements import ExecutionFigures, TighteningFigures, Trace
+from lab.measurements import ExecutionFigures, Trace
 from lab.models.objects import object_model
 from lab.scenario import Scenario
 from lab.sim.ik import IKSolver
 from lab.sim.runner import Runner, place_robot
 from lab.sim.world import World
-from lab.tightening import seated_advance_m
 
 #: Pads stand off the part by this much per side when open [m].
 PAD_GAP_M = 0.006
@@ -48,21 +53,6 @@ class Execution:
     @property
     def profile(self) -> TwistProfile:
         return self.twist_plan.profile
-
-
-@dataclass(frozen=True)
-class _Measured:
-    """What the phases measured outside the runner's own accounts."""
-
-    turned: float
-    advance: float
-    grip_force: float
-    end_error_pct: float
-    end_error_m: float
-    release_disturbance: float
-    retimed: dict[str, float]
-    grips: tuple[dict[str, float], ...] = ()
-    tightening: TighteningFigures | None = None
 
 
 def execute(
@@ -145,7 +135,7 @@ def twist_plan(
 
 def _run_phases(
     scenario: Scenario, run: Runner, plan: ExecutionPlan, twist: TwistPlan, opening: float
-) -> _Measured:
+) -> Measured:
     """Approach, settle, then per grip descend/close/twist/release/turn back, then retract."""
     world, r = run.world, run.r
     q_path = np.asarray(plan.approach_q, dtype=float)
@@ -155,55 +145,20 @@ def _run_phases(
         if plan.approach_goal is not None
         else scenario.T_base_pregrasp()[:3, 3]
     )
-    approach_scale = phases.approach(run, plan.approach_t, q_path)
+    retimed = {"approach": phases.approach(run, plan.approach_t, q_path)}
     phases.settle(run, q_path[-1])
     y_end, _ = r.tcp_pose()
     end_error_m = float(np.linalg.norm(goal - y_end))
     end_error_pct = 100.0 * end_error_m / float(np.linalg.norm(goal - y0))
 
-    kin, segments = twist.kinematics, twist.segments.segments
     lead = object_model(scenario).lead_m_per_rad(scenario.thread)
-    h_pre = scenario.task.pregrasp_height_m
-    psi = kin.psi_ref
-    grip_forces: list[float] = []
-    grips: list[_Grip] = []
     monitor = TighteningMonitor.for_scenario(scenario, lead)
-    retimed = {"approach": approach_scale}
-    for i, seg in enumerate(segments):
-        adv = world.object_advance()
-        if i == 0:
-            retimed["descend"] = phases.descend(run, kin, h_pre, adv, psi, seg.psi0)
-        psi = seg.psi0
-        q_grip = kin.q(adv, psi)
-        grip_forces.append(phases.close(run, scenario, q_grip, "close" if i == 0 else "regrip"))
-        run.start_grip()
-        start = (world.object_angle(), world.object_advance())
-        if monitor is not None:
-            monitor.begin_grip(start[0], float(r.arm_q()[6]))
-        q_last, psi = phases.twist(
-            run,
-            kin,
-            twist.profile,
-            seg,
-            warp=len(segments) > 1,
-            lead=lead,
-            psi=psi,
-            q_grip=q_grip,
-            monitor=monitor,
-        )
-        slip = run.end_grip()
-        grips.append(_Grip(start, (world.object_angle(), world.object_advance()), slip))
-        phases.release(run, q_last, opening)
-        if monitor is not None and monitor.stopped:
-            break  # tightened: the strokes left are not needed
-        if seg.turn_back_rad != 0.0:
-            psi, scale = phases.turn_back(run, kin, psi, seg.turn_back_rad)
-            retimed["turn_back"] = max(retimed.get("turn_back", 1.0), scale)
+    grips, grip_forces, psi = _grips(scenario, run, twist, opening, lead, monitor, retimed)
     theta_release = world.object_angle()
-    retimed["retract"] = phases.retract(run, kin, h_pre, psi)
+    retimed["retract"] = phases.retract(run, twist.kinematics, scenario.task.pregrasp_height_m, psi)
     run.finish()
     theta_end = world.object_angle()
-    return _Measured(
+    return Measured(
         turned=theta_end - run.theta_start,
         advance=world.object_advance() - run.adv_start,
         grip_force=min(grip_forces),
@@ -211,7 +166,7 @@ def _run_phases(
         end_error_m=end_error_m,
         release_disturbance=abs(theta_end - theta_release),
         retimed=_retimed(retimed, twist),
-        grips=_grip_figures(grips, theta_end, scenario.turn_sign),
+        grips=grip_figures(grips, theta_end, scenario.turn_sign),
         tightening=None
         if monitor is None
         else tightening_figures(
@@ -224,31 +179,55 @@ def _run_phases(
     )
 
 
-@dataclass(frozen=True)
-class _Grip:
-    """Object (angle rad, advance m) at a grip's start and end, and its peak |slip| [rad]."""
-
-    start: tuple[float, float]
-    end: tuple[float, float]
-    slip: float
-
-
-def _grip_figures(
-    grips: list[_Grip], theta_end: float, sign: float
-) -> tuple[dict[str, float], ...]:
-    """Each grip's turned angle, advance and slip, and the disturbance until the next grip."""
-    out = []
-    for i, g in enumerate(grips):
-        after = grips[i + 1].start[0] if i + 1 < len(grips) else theta_end
-        out.append(
-            {
-                "turned_deg": math.degrees(g.end[0] - g.start[0]) * sign,
-                "advance_mm": (g.end[1] - g.start[1]) * 1000.0,
-                "slip_deg": math.degrees(g.slip),
-                "regrasp_disturbance_deg": math.degrees(abs(after - g.end[0])),
-            }
+def _grips(
+    scenario: Scenario,
+    run: Runner,
+    twist: TwistPlan,
+    opening: float,
+    lead: float,
+    monitor: TighteningMonitor | None,
+    retimed: dict[str, float],
+) -> tuple[list[GripSpan], list[float], float]:
+    """Descend, then per stroke close, twist, release and turn back; a tightening stops once
+    tightened. Returns each grip's span, its pad force [N] and the wrist's last yaw [rad]; the
+    descent's and the turn-backs' (the largest) retiming go into ``retimed``."""
+    world = run.world
+    kin, segments = twist.kinematics, twist.segments.segments
+    psi = kin.psi_ref
+    grips: list[GripSpan] = []
+    forces: list[float] = []
+    for i, seg in enumerate(segments):
+        adv = world.object_advance()
+        if i == 0:
+            h_pre = scenario.task.pregrasp_height_m
+            retimed["descend"] = phases.descend(run, kin, h_pre, adv, psi, seg.psi0)
+        psi = seg.psi0
+        q_grip = kin.q(adv, psi)
+        forces.append(phases.close(run, scenario, q_grip, "close" if i == 0 else "regrip"))
+        run.start_grip()
+        start = (world.object_angle(), world.object_advance())
+        if monitor is not None:
+            monitor.begin_grip(start[0], float(run.r.arm_q()[6]))
+        q_last, psi = phases.twist(
+            run,
+            kin,
+            twist.profile,
+            seg,
+            warp=len(segments) > 1,
+            lead=lead,
+            psi=psi,
+            q_grip=q_grip,
+            monitor=monitor,
         )
-    return tuple(out)
+        slip = run.end_grip()
+        grips.append(GripSpan(start, (world.object_angle(), world.object_advance()), slip))
+        phases.release(run, q_last, opening)
+        if monitor is not None and monitor.stopped:
+            break  # tightened: the strokes left are not needed
+        if seg.turn_back_rad != 0.0:
+            psi, scale = phases.turn_back(run, kin, psi, seg.turn_back_rad)
+            retimed["turn_back"] = max(retimed.get("turn_back", 1.0), scale)
+    return grips, forces, psi
 
 
 def _retimed(moves: dict[str, float], twist: TwistPlan) -> dict[str, float]:
@@ -261,45 +240,17 @@ def _retimed(moves: dict[str, float], twist: TwistPlan) -> dict[str, float]:
 
 
 def _figures(
-    scenario: Scenario, run: Runner, twist: TwistPlan, m: _Measured, *, executed: bool
+    scenario: Scenario, run: Runner, twist: TwistPlan, m: Measured, *, executed: bool
 ) -> ExecutionFigures:
-    """The runner's accounts and the phases' measurements as the report's figures."""
-    r = run.r
-    choice = twist.segments.grasp_yaw
-    return ExecutionFigures(
+    """:func:`execution_figures` of a checked plan: its reasons, regrasps and grip choice."""
+    return execution_figures(
+        scenario,
+        run,
+        m,
         executed=executed,
-        plan_failures=twist.failures,
-        target_angle_deg=float(scenario.task.turn_deg),
-        turned_angle_deg=math.degrees(m.turned) * scenario.turn_sign,
-        axial_advance_mm=m.advance * 1000.0,
-        expected_advance_mm=seated_advance_m(scenario) * 1000.0,
-        slip_deg=math.degrees(run.slip_worst),
         regrasps=twist.regrasps if executed else 0,
-        grip_force_commanded_n=float(scenario.grasp.force_n),
-        grip_force_reached_n=m.grip_force,
-        thread_coupling_error_mm=run.coupling_error * 1000.0,
-        executed_end_error_pct=m.end_error_pct,
-        executed_end_error_m=m.end_error_m,
-        executed_min_clearance_m=min(run.clearance.values(), default=math.inf),
-        clearance_by_obstacle_m=dict(run.clearance),
-        obstacle_contact=bool(run.contacts),
-        obstacle_contacts=tuple(sorted(run.contacts)),
-        end_stop_passed=run.end_stop,
-        max_object_angle_deg=math.degrees(run.max_abs_angle),
-        release_disturbance_deg=math.degrees(m.release_disturbance),
-        peak_joint_torque_nm=tuple(float(x) for x in run.peak_torque),
-        max_joint_torque_nm=tuple(float(x) for x in r.max_torque),
-        peak_joint_speed_deg_s=tuple(float(x) for x in np.degrees(run.peak_speed)),
-        max_joint_speed_deg_s=tuple(float(x) for x in np.degrees(r.max_speed)),
-        joint_min_deg=tuple(float(x) for x in np.degrees(run.q_min)),
-        joint_max_deg=tuple(float(x) for x in np.degrees(run.q_max)),
-        joint_lower_deg=tuple(float(x) for x in np.degrees(r.lower)),
-        joint_upper_deg=tuple(float(x) for x in np.degrees(r.upper)),
-        phase_sim_time_s=dict(run.phase_time),
-        retimed=dict(m.retimed),
-        grasp_yaw=None if choice is None else choice.as_dict(),
-        grips=m.grips,
-        tightening=m.tightening,
+        plan_failures=twist.failures,
+        grasp_yaw=twist.segments.grasp_yaw,
     )
 
 
@@ -308,5 +259,5 @@ def _not_executed(scenario: Scenario, run: Runner, twist: TwistPlan) -> Executio
     nan = math.nan
     run.q_min[:] = np.nan
     run.q_max[:] = np.nan
-    m = _Measured(0.0, 0.0, nan, nan, nan, 0.0, {})
+    m = Measured(0.0, 0.0, nan, nan, nan, 0.0, {})
     return Execution(_figures(scenario, run, twist, m, executed=False), run.trace(), twist)

@@ -23,7 +23,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from lab.execution import phases
-from lab.execution.executor import Execution, _figures, _Grip, _grip_figures, _Measured
+from lab.execution.executor import Execution
+from lab.execution.run_figures import GripSpan, Measured, execution_figures, grip_figures
 from lab.measurements import PHASES
 from lab.scenario import Scenario
 from lab.sim.runner import Runner, place_robot
@@ -38,17 +39,11 @@ CONTACT_PHASES = frozenset({"close", "twist", "release", "turn_back", "regrip", 
 
 @dataclass(frozen=True)
 class _FilePlan:
-    """What the figures need to know of the plan of a file: none was checked here, so no plan
-    failures, the regrasps the file commands, no grasp-yaw choice."""
+    """The execution's plan for a file: none was checked here, so no plan failures, and the
+    regrasps the file commands."""
 
     regrasps: int
     failures: tuple[str, ...] = ()
-
-    @property
-    def segments(self) -> Any:
-        return self
-
-    grasp_yaw = None
 
 
 class _Gripper:
@@ -120,7 +115,7 @@ def play(scenario: Scenario, world: World, traj: Trajectory, *, sample_every: in
     goal = scenario.T_base_pregrasp()[:3, 3]
     end_error_m = math.nan
     forces: list[float] = []
-    grips: list[_Grip] = []
+    grips: list[GripSpan] = []
     start: tuple[float, float] | None = None
     theta_release = world.object_angle()
     current, event = -2, -1
@@ -136,7 +131,7 @@ def play(scenario: Scenario, world: World, traj: Trajectory, *, sample_every: in
             if prev == "twist" and run.grip is not None:
                 slip = run.end_grip()
                 assert start is not None
-                grips.append(_Grip(start, (world.object_angle(), world.object_advance()), slip))
+                grips.append(GripSpan(start, (world.object_angle(), world.object_advance()), slip))
             if name == "retract" and prev != "retract":
                 theta_release = world.object_angle()
             iters = (
@@ -159,11 +154,11 @@ def play(scenario: Scenario, world: World, traj: Trajectory, *, sample_every: in
     if run.grip is not None:
         slip = run.end_grip()
         assert start is not None
-        grips.append(_Grip(start, (world.object_angle(), world.object_advance()), slip))
+        grips.append(GripSpan(start, (world.object_angle(), world.object_advance()), slip))
     run.finish()
     theta_end = world.object_angle()
     length = float(np.linalg.norm(goal - y0))
-    measured = _Measured(
+    measured = Measured(
         turned=theta_end - run.theta_start,
         advance=world.object_advance() - run.adv_start,
         grip_force=min(forces) if forces else 0.0,
@@ -171,10 +166,10 @@ def play(scenario: Scenario, world: World, traj: Trajectory, *, sample_every: in
         end_error_m=end_error_m,
         release_disturbance=abs(theta_end - theta_release),
         retimed={},
-        grips=_grip_figures(grips, theta_end, scenario.turn_sign),
+        grips=grip_figures(grips, theta_end, scenario.turn_sign),
     )
     plan = _FilePlan(regrasps=max(len(forces) - 1, 0))
-    figures = _figures(scenario, run, plan, measured, executed=True)  # type: ignore[arg-type]
+    figures = execution_figures(scenario, run, measured, executed=True, regrasps=plan.regrasps)
     return Execution(
         figures=figures,
         trace=run.trace(),
