@@ -1,12 +1,14 @@
-"""Tilted fixtures: variants of the tilted M20 at other tilts and axes, under many seeds.
+"""Tilted fixtures: variants of a scenario at other tilts and axes, under many seeds.
 
-    .venv/bin/python bench/tilts.py [--tilts 15,20,25,30] [--axes +x,-x,+y,-y]
+    .venv/bin/python bench/tilts.py [--base scenarios/bolt_m20_tilted.yaml]
+                                    [--tilts 15,20,25,30] [--axes +x,-x,+y,-y]
                                     [--seeds 1-10] [--jobs 2] [--log FILE.jsonl]
                                     [--summarise FILE.jsonl]
 
 A tilted fixture must work at any orientation the arm can reach, not only at the shipped
-15 deg. Each variant is ``scenarios/bolt_m20_tilted.yaml`` with its fixture tilted by the angle
-about the base axis (``rpy_deg``), the rest of the file unchanged except ``expect.regrasps``,
+15 deg. Each variant is the ``--base`` file (the tilted M20 unless told; a cap, held by
+friction alone, is the harder case) with its fixture tilted by the angle about the base axis
+(``rpy_deg``, replacing the file's own), the rest of the file unchanged except ``expect.regrasps``,
 dropped: how many grips the turn needs depends on the wrist's posture at the tilt. The
 variants are written to a temporary folder and run by ``bench/seeds.py`` (every variant under
 each seed, spawn pool, JSON-lines log). The table gives per variant and seed how the run ended:
@@ -55,7 +57,7 @@ def variant(base: dict[str, Any], tilt_deg: float, axis: str) -> dict[str, Any]:
     rpy = [0.0, 0.0, 0.0]
     rpy[index] = sign * tilt_deg
     out["name"] = variant_name(tilt_deg, axis)
-    out["description"] = f"M20 nylon hex bolt on a fixture tilted {tilt_deg:g} deg about {axis}"
+    out["description"] = f"{base['description']}; fixture tilted {tilt_deg:g} deg about {axis}"
     out["object"]["pose"]["rpy_deg"] = rpy
     expect = out.get("expect") or {}
     expect.pop("regrasps", None)
@@ -66,9 +68,11 @@ def variant(base: dict[str, Any], tilt_deg: float, axis: str) -> dict[str, Any]:
     return out
 
 
-def write_variants(folder: Path, tilts: list[float], axes: list[str]) -> list[str]:
-    """Write one YAML file per (tilt, axis) into ``folder``; their paths."""
-    base = yaml.safe_load(BASE.read_text())
+def write_variants(
+    folder: Path, tilts: list[float], axes: list[str], base_file: Path = BASE
+) -> list[str]:
+    """Write one YAML file per (tilt, axis) of ``base_file`` into ``folder``; their paths."""
+    base = yaml.safe_load(base_file.read_text())
     files = []
     for tilt in tilts:
         for axis in axes:
@@ -134,6 +138,7 @@ def format_table(summary: dict[str, dict[str, Any]]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--base", type=Path, default=BASE, help="the scenario file to tilt")
     p.add_argument("--tilts", default="15,20,25,30", help="tilt angles [deg], comma-separated")
     p.add_argument("--axes", default="+x,-x,+y,-y", help=f"of {', '.join(AXES)}")
     p.add_argument("--seeds", default="1-10", help="e.g. 1-10 or 1,4,9")
@@ -152,7 +157,7 @@ def main(argv: list[str] | None = None) -> int:
     else:
         tilts = [float(t) for t in args.tilts.split(",")]
         with tempfile.TemporaryDirectory(prefix="tilts-") as tmp:
-            files = write_variants(Path(tmp), tilts, axes)
+            files = write_variants(Path(tmp), tilts, axes, args.base)
             rows = run_rows(files, parse_seeds(args.seeds), args.jobs, args.log)
     summary = table(rows)
     if args.json:
