@@ -320,12 +320,37 @@ def _grip_yaw(
         shifts = [q7_base - ideal_start]
 
     def fit(shift: float) -> float:
-        start = q7_base - shift
-        a, b = sorted((start, start - seg_turn))
-        return min(a - lo7, hi7 - b)
+        return _a7_room(kin, base_psi + shift, seg_turn, lo7, hi7)
 
     shift = max(shifts, key=lambda s: (round(fit(s), 9), -abs(s)))
     return base_psi + shift, fit(shift)
+
+
+def _a7_room(kin: AxisKinematics, psi: float, turn: float, lo7: float, hi7: float) -> float:
+    """The room [rad] a stroke of ``turn`` from yaw ``psi`` leaves A7 at its nearer end of
+    ``[lo7, hi7]`` (negative: beyond)."""
+    a, b = sorted((kin.q7(psi), kin.q7(psi + turn)))
+    return min(a - lo7, hi7 - b)
+
+
+def _turn_back(
+    kin: AxisKinematics, psi_end: float, turn: float, sym: float, lo7: float, hi7: float
+) -> float:
+    """How far the open hand turns back [rad] after a stroke that ended at yaw ``psi_end``,
+    for a next stroke of ``turn``, on a part with symmetric grips ``sym`` apart (hex: 60 deg;
+    a round part turns back by its whole stroke): the multiple of the symmetry that centres
+    the next stroke in A7's range best, the nearest to the stroke on a tie.
+
+    Rounding the stroke to the nearest multiple drifts whenever the stroke is not one: a
+    1080 deg hex turn in five 216 deg grips, turned back 240 deg each time, walked A7 24 deg a
+    grip towards its limit and was refused at the third grip.
+    """
+    k = turn / sym
+    backs = [sym * j for j in range(math.floor(k) - 1, math.ceil(k) + 2)]
+    return max(
+        backs,
+        key=lambda b: (round(_a7_room(kin, psi_end - b, turn, lo7, hi7), 9), -abs(turn - b)),
+    )
 
 
 def _split_times(profile: TwistProfile, bounds: list[float]) -> list[float]:
@@ -446,7 +471,8 @@ def _split(
                 reasons.append(_a7_reason(label, q7, lim, a7.upper, a7.margin, n))
         back = 0.0
         if i < n - 1:
-            back = turn if sym == 0 else sym * round(turn / sym)
+            nxt = bounds[i + 2] - bounds[i + 1]
+            back = turn if sym == 0 else _turn_back(kin, psi + turn, nxt, sym, a7.lo, a7.hi)
         segments.append(Segment(times[i], times[i + 1], bounds[i], bounds[i + 1], psi, back))
         psi = psi + turn - back
     return segments, reasons, choice

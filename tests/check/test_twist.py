@@ -297,3 +297,31 @@ def test_a_turn_one_grip_cannot_centre_gets_one_more_grip(ik: IKSolver) -> None:
         assert res.regrasps == (0 if strict.feasible else 1)
         one_grip_fails += not strict.feasible
     assert one_grip_fails > 0
+
+
+@pytest.mark.parametrize("hex_angle_deg", [0.0, 12.0, 24.0, 36.0, 48.0])
+def test_strokes_that_are_no_multiple_of_the_hex_symmetry_keep_a7_centred(
+    ik: IKSolver, hex_angle_deg: float
+) -> None:
+    """1080 deg in five 216 deg strokes: turning the open hand back by the nearest multiple
+    of 60 deg (240) every time walks A7 24 deg a grip towards its limit; the turn-back that
+    centres the next stroke keeps every grip inside A7's range, whatever the hex's angle."""
+    sc = scenario("bolt_m24_steel", task={"turn_deg": 1080.0})
+    stroke = _profile(sc, turn_deg=216.0)
+    res, kin = plan_twist(
+        sc,
+        ik,
+        repeated(stroke, 5),
+        q_pregrasp(sc, ik),
+        object_angle=math.radians(hex_angle_deg),
+        strokes=5,
+    )
+    assert res.feasible, res.reasons
+    assert res.regrasps == 4
+    lo = ik.robot.lower[6] + math.radians(sc.checks.joint_margin_deg)
+    hi = ik.robot.upper[6] - math.radians(sc.checks.joint_margin_deg)
+    for s in res.segments:
+        for psi in (s.psi0, s.psi0 + s.angle1 - s.angle0):
+            assert lo - 1e-9 <= kin.q7(psi) <= hi + 1e-9
+    backs = {round(abs(math.degrees(s.turn_back_rad))) for s in res.segments[:-1]}
+    assert backs <= {180, 240} and len(backs) == 2  # both, to stay centred
