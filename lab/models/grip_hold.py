@@ -13,41 +13,21 @@ over both pads gives
 
 so the form factor over Coulomb is ``1 + 2 c / (μ w)``. A round part (``c = 0``) holds its
 Coulomb bound. Hex head, across flats ``s``: ``w = s``, face half-length ``s / (2√3)``. Faucet
-tab: ``w`` its thickness, face half-length half its length (wider than the pads). See
+tab: ``w`` its thickness, face half-length half its length (wider than the pads). ``w`` and the
+face are the object model's (``grip_width_m``, ``face_half_length_m``). See
 docs/traps.md (stale contact normals) for how the simulation meets this.
 """
 
 from __future__ import annotations
 
-import math
-
 from lab import catalog
+from lab.models.objects import object_model
 from lab.scenario import Scenario
 from lab.tightening import PAD_FRICTION
 
 #: Width of a pad's contact face across the finger's travel, x of the finger collision box in
 #: ``urdf/iiwa7_gripper.urdf`` [m] (tests check the two agree).
 PAD_WIDTH_M = 0.024
-
-
-def face_half_length_m(scenario: Scenario) -> float:
-    """Half the length of the part's flat face against a pad [m]; 0 for a round part."""
-    kind = scenario.object.kind
-    if kind == "bolt":
-        return catalog.BOLTS[scenario.object.size].across_flats / (2.0 * math.sqrt(3.0))
-    if kind == "faucet":
-        return catalog.FAUCET_TAB_SIZE_M[0] / 2.0
-    return 0.0
-
-
-def grip_width_m(scenario: Scenario) -> float:
-    """Width of the part between the pads [m]."""
-    kind = scenario.object.kind
-    if kind == "bolt":
-        return catalog.BOLTS[scenario.object.size].across_flats
-    if kind == "faucet":
-        return catalog.FAUCET_TAB_SIZE_M[1]
-    return catalog.CAP_DIAMETER_M
 
 
 def pad_friction(scenario: Scenario) -> float:
@@ -57,10 +37,10 @@ def pad_friction(scenario: Scenario) -> float:
 
 def coulomb_torque_nm(scenario: Scenario, force_n: float) -> float:
     """Friction alone, ``2 μ F r`` = ``μ F w`` [N m]."""
-    return pad_friction(scenario) * force_n * grip_width_m(scenario)
+    return pad_friction(scenario) * force_n * object_model(scenario).grip_width_m
 
 
 def holding_torque_nm(scenario: Scenario, force_n: float) -> float:
     """Friction plus form, ``F (μ w + 2 min(c, pad half-width))`` [N m]."""
-    c = min(face_half_length_m(scenario), PAD_WIDTH_M / 2.0)
+    c = min(object_model(scenario).face_half_length_m, PAD_WIDTH_M / 2.0)
     return coulomb_torque_nm(scenario, force_n) + 2.0 * force_n * c

@@ -189,6 +189,12 @@ class ObjectModel(ABC):
     def part_radius_m(self) -> float:
         """Largest radius of the gripped part about the axis (what the open pads clear) [m]."""
 
+    @property
+    def face_half_length_m(self) -> float:
+        """Half the length of the flat face the part turns a pad with [m] (lab.models.grip_hold);
+        0 for a round part, which holds by friction alone."""
+        return 0.0
+
     #: Lowest the gripped part's bottom may sit above the object origin [m].
     min_grip_bottom_m: ClassVar[float] = 0.0
 
@@ -261,6 +267,10 @@ class Bolt(ObjectModel):
     @property
     def grip_width_m(self) -> float:
         return self.iso.across_flats
+
+    @property
+    def face_half_length_m(self) -> float:
+        return self.iso.across_flats / (2.0 * math.sqrt(3.0))  # a hexagon's side is s / √3
 
     @property
     def part_radius_m(self) -> float:
@@ -381,6 +391,10 @@ class Faucet(ObjectModel):
     @property
     def grip_width_m(self) -> float:
         return catalog.FAUCET_TAB_SIZE_M[1]
+
+    @property
+    def face_half_length_m(self) -> float:
+        return catalog.FAUCET_TAB_SIZE_M[0] / 2.0
 
     @property
     def part_radius_m(self) -> float:

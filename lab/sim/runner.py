@@ -23,7 +23,7 @@ import pybullet as pb
 
 from lab.measurements import PHASES, Trace
 from lab.models.grasp import tcp_yaw_in_object
-from lab.sim.world import World, is_round_part
+from lab.sim.world import World
 
 #: Arm position-motor gains (velocity motor: v* = kp (q_t - q)/dt + kd (v_t - v)); 0.3 tracks a
 #: feed-forward path to ~0.02° at data-sheet speeds without ringing against contacts.
@@ -54,6 +54,7 @@ TWIST_COMPLIANT_GAIN = 0.1
 #: stroke: the cap ran 0.3-0.6 deg ahead of the hand in every grip (3 deg over a 1080 deg cap
 #: turn in five grips); by angle it turns its stroke within 0.01 deg.
 ROUND_PART_REFRESH_DEG = 1.5
+_ROUND_PART_REFRESH_RAD = math.radians(ROUND_PART_REFRESH_DEG)
 #: Clearance queries look this far [m]; farther counts as this value.
 CLEARANCE_RANGE_M = 0.5
 #: Joint states buffered before they are folded into the peaks.
@@ -139,8 +140,6 @@ class Runner:
         self.clearance = {name: math.inf for name in w.obstacles}
         self._obstacle_names = {b: n for n, b in w.obstacles.items()}
         self._rows = {k: [] for k in TRACE_KEYS}
-        #: Rebuild the pad contacts while gripping (a part SAT cannot clip: not box, not mesh).
-        self.refresh_while_gripped = is_round_part(self.c, w.object_body, w.part_link)
         self.theta_start = w.object_angle()
         self.adv_start = w.object_advance()
         self._wall0 = time.perf_counter()
@@ -323,9 +322,9 @@ class Runner:
         Per step only the raw states are kept (a list append); speeds, torques and positions
         are folded into the peaks and the joint range per block of steps (``_reduce``).
         """
-        if self.grip is not None and self.refresh_while_gripped:
+        if self.grip is not None and self.world.round_part:
             angle = self.world.object_angle()
-            if abs(angle - self._refreshed_at) >= math.radians(ROUND_PART_REFRESH_DEG):
+            if abs(angle - self._refreshed_at) >= _ROUND_PART_REFRESH_RAD:
                 self.refresh_pad_contacts()
                 self._refreshed_at = angle
         t0 = time.perf_counter()

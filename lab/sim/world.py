@@ -52,6 +52,9 @@ class World:
     names: dict[tuple[int, int], str]
     #: Collision shapes for FCL: static scene plus the object links (``moving=True``) at build.
     geometry: list[BodyGeometry]
+    #: The gripped part is round (:func:`is_round_part`): held by friction alone, its pad
+    #: friction anchored and its pad contacts rebuilt while it turns (lab.sim.runner).
+    round_part: bool = False
     dt: float = DT
     solver_iterations: int = 50
     steps: int = 0
@@ -236,8 +239,9 @@ def is_round_part(client: int, body: int, link: int) -> bool:
     return shape[0][2] not in (pb.GEOM_BOX, pb.GEOM_MESH)
 
 
-def _anchor_round_part_friction(robot: RobotModel, obj: ObjectBodies, client: int) -> None:
-    """Static friction that holds, not creeps, between the pads and a round part.
+def _anchor_pad_friction(robot: RobotModel, obj: ObjectBodies, client: int) -> None:
+    """Static friction that holds, not creeps, between the pads and a round part (call for
+    round parts only).
 
     Bullet solves friction on velocities alone, so a sticking contact still drifts by the
     solver's residual every step; a cap held by friction alone, with the arm and a tilted
@@ -249,8 +253,6 @@ def _anchor_round_part_friction(robot: RobotModel, obj: ObjectBodies, client: in
     round parts: on SAT-clipped faces (hex, tab) the anchor pulls across the clipped polygon
     and locked a hex at 60 N with 350 N on a pad.
     """
-    if not is_round_part(client, obj.body, obj.part_link):
-        return
     pb.changeDynamics(obj.body, obj.part_link, frictionAnchor=1, physicsClientId=client)
     for finger in robot.fingers:
         pb.changeDynamics(robot.body, finger, frictionAnchor=1, physicsClientId=client)
@@ -321,7 +323,9 @@ def _build(
         names[(s.body, -1)] = s.name
         geometry.append(s.geometry)
 
-    _anchor_round_part_friction(robot, obj, client)
+    round_part = is_round_part(client, obj.body, obj.part_link)
+    if round_part:
+        _anchor_pad_friction(robot, obj, client)
     thread = _screw_thread(scenario, obj, client)
     world = World(
         client=client,
@@ -333,6 +337,7 @@ def _build(
         obstacles=obstacles,
         names=names,
         geometry=geometry,
+        round_part=round_part,
         solver_iterations=solver_iterations,
     )
     world.set_solver_iterations(solver_iterations)
